@@ -1,0 +1,31 @@
+# Replication of Siqueira & Terra (2004), "Nonlinear and Markovian H-infinity controls of
+# underactuated manipulators", IEEE TCST 12(6). This file only wires the workflow: the
+# logic lives in the installed package `replicate` (rules call `python -m replicate ...`).
+
+from snakemake.utils import min_version, validate
+
+min_version("8.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, "config/schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+
+
+rule all:
+    input:
+        final_outputs(),
+    default_target: True
+
+
+include: "workflow/rules/tables.smk"
+include: "workflow/rules/game_theory.smk"
+include: "workflow/rules/quasi_lpv.smk"
+include: "workflow/rules/markov.smk"
+include: "workflow/rules/experiments.smk"
+include: "workflow/rules/figures.smk"
+include: "workflow/rules/compare.smk"

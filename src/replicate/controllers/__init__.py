@@ -1,0 +1,1 @@
+"""The three H-infinity controllers: game theory, quasi-LPV and Markovian."""

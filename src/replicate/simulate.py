@@ -1,0 +1,416 @@
+"""Sampled-data closed-loop simulation of the UArm II.
+
+The *true plant* is the full three-joint rigid-body model of :mod:`replicate.model`
+(optionally with perturbed parameters), plus
+
+* an external disturbance torque ``tau_d(t)`` (Section VI),
+* free-torque actuator faults (a joint's motor torque becomes zero from ``t_f``),
+* pneumatic brakes, modelled as a stiff torsional spring-damper that engages with a
+  first-order pressure lag; this reproduces the oscillation of about 1 s that the paper
+  reports when the brakes lock moving joints (Section VI-C).
+
+The controller is sampled with a zero-order hold at period ``Ts``; between samples the
+plant is integrated with classical fixed-step Runge-Kutta (RK4) at ``Ts / substeps``. A
+run is a sequence of :class:`Phase` objects (``AAA``, a brake phase, ``APA_u``, ``APA_l``),
+each with its controller, locked joints, reference and end condition.
+
+Controllers plug in through :class:`Controller`: any callable
+``controller(t, q, dq, ref) -> tau`` returning the three joint torques in N m (torques of
+passive or faulty joints are zeroed by the simulator).
+
+Examples
+--------
+>>> import numpy as np
+>>> from replicate.trajectory import Quintic
+>>> ref = Quintic(np.zeros(3), np.radians([10, 10, 10]), [1.0, 1.0, 1.0])
+>>> pd_law = lambda t, q, dq, r: 5.0 * (r.qd - q) + 1.0 * (r.dqd - dq)
+>>> sim = Simulation(phases=[Phase("AAA", pd_law, reference=FixedReference(ref))],
+...                  t_end=5.0, Ts=0.001, substeps=1)
+>>> out = sim.run()
+>>> len(out.frame), bool(abs(np.degrees(out.frame["q1"].iloc[-1]) - 10) < 0.5)
+(5001, True)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from replicate import model
+from replicate.trajectory import Quintic
+
+__all__ = [
+    "ReferenceSample",
+    "Controller",
+    "FixedReference",
+    "Replan",
+    "AtTime",
+    "AfterDuration",
+    "JointSettled",
+    "Phase",
+    "Disturbance",
+    "Fault",
+    "Brakes",
+    "Simulation",
+    "SimulationResult",
+    "check_period",
+]
+
+
+@dataclass(frozen=True)
+class ReferenceSample:
+    """Reference position, velocity and acceleration at one sample (rad, rad/s, rad/s^2)."""
+
+    qd: np.ndarray
+    dqd: np.ndarray
+    ddqd: np.ndarray
+
+
+class Controller(Protocol):
+    """A sampled controller: ``(t, q, dq, ref) -> tau`` with ``tau`` of shape (3,).
+
+    A controller may expose ``info() -> dict[str, float]``: its entries are recorded as
+    extra trajectory columns (the Markov mode, for instance).
+    """
+
+    def __call__(
+        self, t: float, q: np.ndarray, dq: np.ndarray, ref: ReferenceSample
+    ) -> np.ndarray: ...
+
+
+# --- references -------------------------------------------------------------------
+@dataclass(frozen=True)
+class FixedReference:
+    """Track a trajectory defined in absolute time (it does not restart with the phase)."""
+
+    trajectory: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+    def start(self, t0: float, q: np.ndarray, dq: np.ndarray):
+        return self.trajectory
+
+
+@dataclass(frozen=True)
+class Replan:
+    """Start a new quintic at the phase start, from the current position to ``target``.
+
+    Joints listed in ``hold`` keep their current position as reference.
+    """
+
+    target: Sequence[float]
+    durations: Sequence[float]
+    hold: tuple[int, ...] = ()
+
+    def start(self, t0: float, q: np.ndarray, dq: np.ndarray):
+        qf = np.array(self.target, dtype=float)
+        if self.hold:
+            qf[list(self.hold)] = q[list(self.hold)]
+        return Quintic(q0=np.array(q, dtype=float), qf=qf, durations=self.durations, t0=t0)
+
+
+# --- end conditions ---------------------------------------------------------------
+@dataclass(frozen=True)
+class AtTime:
+    """The phase ends at absolute time ``t`` (e.g. the instant of a detected fault)."""
+
+    t: float
+
+    def done(self, t, t_start, q, dq) -> bool:
+        return t >= self.t - 1e-9
+
+
+@dataclass(frozen=True)
+class AfterDuration:
+    """The phase ends ``duration`` seconds after it started (e.g. the brake phase t_f)."""
+
+    duration: float
+
+    def done(self, t, t_start, q, dq) -> bool:
+        return t - t_start >= self.duration - 1e-9
+
+
+@dataclass(frozen=True)
+class JointSettled:
+    """The phase ends once ``joint`` (0-based) is within tolerance of ``target``.
+
+    Parameters
+    ----------
+    joint : int
+        0-based joint index (the passive joint in phase APA_u).
+    target : float
+        Set point in rad.
+    pos_tol, vel_tol : float
+        Tolerances in rad and rad/s.
+    min_duration : float
+        The phase lasts at least this long (the duration of its reference).
+    """
+
+    joint: int
+    target: float
+    pos_tol: float
+    vel_tol: float
+    min_duration: float = 0.0
+
+    def done(self, t, t_start, q, dq) -> bool:
+        return (
+            t - t_start >= self.min_duration - 1e-9
+            and abs(q[self.joint] - self.target) <= self.pos_tol
+            and abs(dq[self.joint]) <= self.vel_tol
+        )
+
+
+@dataclass
+class Phase:
+    """One control phase of a run.
+
+    Parameters
+    ----------
+    name : str
+        Recorded in the ``phase`` column (``AAA``, ``APA_u``, ``APA_l``, ``brake``).
+    controller : Controller or None
+        ``None`` applies zero motor torque.
+    reference : FixedReference or Replan, optional
+        Defaults to holding the position at the phase start.
+    locked : tuple of int
+        0-based joints whose brakes are engaged during the phase.
+    until : end condition, optional
+        ``None`` lasts until the end of the run.
+    """
+
+    name: str
+    controller: Controller | None
+    reference: FixedReference | Replan | None = None
+    locked: tuple[int, ...] = ()
+    until: AtTime | AfterDuration | JointSettled | None = None
+
+
+# --- plant inputs -----------------------------------------------------------------
+@dataclass(frozen=True)
+class Disturbance:
+    """External torque ``tau_d,j = a_j exp(-lambda_j s) sin(omega s)`` for ``t >= start``.
+
+    ``s = t`` when ``time_base == "absolute"`` (the exponential is measured from t = 0) or
+    ``s = t - start`` when ``time_base == "shifted"``; see docs/assumptions.md (A-EXP-1).
+    """
+
+    amplitude: Sequence[float]
+    decay: Sequence[float]
+    omega: float = 4 * math.pi
+    start: float = 0.0
+    time_base: str = "absolute"
+
+    def __post_init__(self) -> None:
+        if self.time_base not in ("absolute", "shifted"):
+            raise ValueError(
+                f"disturbance.time_base = {self.time_base!r}: must be 'absolute' or 'shifted'"
+            )
+        if len(self.amplitude) != 3 or len(self.decay) != 3:
+            raise ValueError("disturbance: amplitude and decay need one value per joint (3)")
+
+    def __call__(self, t: float) -> np.ndarray:
+        if t < self.start:
+            return np.zeros(3)
+        s = t if self.time_base == "absolute" else t - self.start
+        return np.asarray(self.amplitude) * np.exp(-np.asarray(self.decay) * s) * math.sin(
+            self.omega * s
+        )
+
+
+@dataclass(frozen=True)
+class Fault:
+    """Free-torque fault: the motor of ``joint`` (0-based) gives zero torque from ``time``."""
+
+    joint: int
+    time: float
+
+
+@dataclass(frozen=True)
+class Brakes:
+    """Pneumatic brake model: spring-damper about the position at engagement.
+
+    ``tau_b = -s(t) (k (q - q_lock) + c_j dq)`` with ``s(t) = 1 - exp(-(t - t_on)/lag)``
+    and ``c_j = 2 zeta sqrt(k M_jj(q_lock))``.
+    """
+
+    stiffness: float = 20.0
+    damping_ratio: float = 0.2
+    lag: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name in ("stiffness", "lag"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"brakes.{name} = {getattr(self, name)!r}: must be > 0")
+        if not self.damping_ratio >= 0:
+            raise ValueError(f"brakes.damping_ratio = {self.damping_ratio!r}: must be >= 0")
+
+
+def check_period(t_end: float, Ts: float, key: str = "Ts") -> int:
+    """Number of samples of a run; raise if ``Ts`` does not divide ``t_end``.
+
+    >>> check_period(8.0, 0.005)
+    1600
+    """
+    if not (Ts > 0 and math.isfinite(Ts)):
+        raise ValueError(f"{key} = {Ts!r}: the sampling period must be > 0")
+    if not (t_end > 0 and math.isfinite(t_end)):
+        raise ValueError(f"t_end = {t_end!r}: the duration must be > 0")
+    n = round(t_end / Ts)
+    if n < 1 or abs(n * Ts - t_end) > 1e-9 * max(1.0, t_end):
+        raise ValueError(
+            f"{key} = {Ts!r}: the sampling period must divide the experiment duration "
+            f"t_end = {t_end!r} (t_end / Ts = {t_end / Ts:.6g} is not an integer)"
+        )
+    return n
+
+
+@dataclass
+class SimulationResult:
+    """Output of :meth:`Simulation.run`.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        One row per control sample with :data:`replicate.io.TRAJECTORY_COLUMNS` (+ extras).
+    events : list of dict
+        Phase switches ``{"t": ..., "phase": ...}``.
+    """
+
+    frame: object
+    events: list = field(default_factory=list)
+
+
+@dataclass
+class Simulation:
+    """A closed-loop run: phases, plant parameters, disturbance, faults and brakes."""
+
+    phases: Sequence[Phase]
+    t_end: float
+    Ts: float
+    q0: Sequence[float] = (0.0, 0.0, 0.0)
+    dq0: Sequence[float] = (0.0, 0.0, 0.0)
+    plant: model.ArmParameters | None = None
+    configuration: str = "AAA"
+    disturbance: Callable[[float], np.ndarray] | None = None
+    faults: Sequence[Fault] = ()
+    brakes: Brakes = field(default_factory=Brakes)
+    substeps: int = 4
+
+    def __post_init__(self) -> None:
+        if not self.phases:
+            raise ValueError("simulation: at least one phase is needed")
+        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+            raise ValueError(f"substeps = {self.substeps!r}: must be an integer >= 1")
+        self.n_samples = check_period(self.t_end, self.Ts)
+        if len(self.configuration) != 3 or set(self.configuration) - {"A", "P"}:
+            raise ValueError(f"configuration = {self.configuration!r}: three letters A/P")
+
+    # the plant's right-hand side -----------------------------------------------
+    def _rhs(self, t, x, tau_motor, lock_pos, lock_on, lock_k, lock_c):
+        q, dq = x[:3], x[3:]
+        tau = tau_motor.copy()
+        if self.disturbance is not None:
+            tau = tau + self.disturbance(t)
+        if lock_pos is not None:
+            s = 1.0 - math.exp(-max(t - lock_on, 0.0) / self.brakes.lag)
+            tau = tau - s * (lock_k * (q - lock_pos) + lock_c * dq)
+        return np.concatenate((dq, model.forward_dynamics(q, dq, tau, self.plant)))
+
+    def run(self) -> SimulationResult:
+        """Simulate from ``t = 0`` to ``t_end``; return one row per control sample."""
+        import pandas as pd
+
+        Ts, h = self.Ts, self.Ts / self.substeps
+        x = np.concatenate((np.asarray(self.q0, float), np.asarray(self.dq0, float)))
+        base_mask = np.array([c == "A" for c in self.configuration], dtype=float)
+        n = self.n_samples + 1
+        rec = {k: np.zeros((n, 3)) for k in ("q", "dq", "qd", "dqd", "tau", "taud")}
+        phase_names: list[str] = []
+        extras: dict[str, np.ndarray] = {}
+        events: list[dict] = []
+
+        phase_idx = 0
+        t_start = 0.0
+        lock_pos = lock_c = lock_k = None
+        lock_on = 0.0
+
+        def enter(i, t, x):
+            nonlocal t_start, lock_pos, lock_c, lock_k, lock_on
+            ph = self.phases[i]
+            t_start = t
+            q, dq = x[:3], x[3:]
+            spec = ph.reference or Replan(target=q.copy(), durations=[1.0, 1.0, 1.0])
+            traj = spec.start(t, q.copy(), dq.copy())
+            if ph.locked:
+                mask = np.zeros(3)
+                mask[list(ph.locked)] = 1.0
+                lock_pos = np.where(mask > 0, q, 0.0)
+                Mdiag = np.diag(model.inertia(q, self.plant))
+                c = 2 * self.brakes.damping_ratio * np.sqrt(self.brakes.stiffness * Mdiag)
+                lock_c = c * mask
+                lock_k = self.brakes.stiffness * mask
+                lock_on = t
+            else:
+                lock_pos = lock_c = lock_k = None
+            events.append({"t": float(t), "phase": ph.name})
+            return traj
+
+        traj = enter(0, 0.0, x)
+        for k in range(n):
+            t = k * Ts
+            q, dq = x[:3].copy(), x[3:].copy()
+            # phase switching at the sample instants
+            while (
+                self.phases[phase_idx].until is not None
+                and phase_idx + 1 < len(self.phases)
+                and self.phases[phase_idx].until.done(t, t_start, q, dq)
+            ):
+                phase_idx += 1
+                traj = enter(phase_idx, t, x)
+            ph = self.phases[phase_idx]
+            qd, dqd, ddqd = traj(t)
+            ref = ReferenceSample(qd, dqd, ddqd)
+            mask = base_mask.copy()
+            for f in self.faults:
+                if t >= f.time - 1e-9:
+                    mask[f.joint] = 0.0
+            if ph.controller is None:
+                tau = np.zeros(3)
+            else:
+                tau = np.asarray(ph.controller(t, q, dq, ref), dtype=float).reshape(3) * mask
+                info = getattr(ph.controller, "info", None)
+                if callable(info):
+                    for key, val in info().items():
+                        extras.setdefault(key, np.full(n, np.nan))[k] = val
+            if not np.all(np.isfinite(tau)):
+                raise FloatingPointError(
+                    f"controller of phase {ph.name!r} returned a non-finite torque at t = {t:.4f} s"
+                )
+            rec["q"][k], rec["dq"][k] = q, dq
+            rec["qd"][k], rec["dqd"][k], rec["tau"][k] = qd, dqd, tau
+            rec["taud"][k] = self.disturbance(t) if self.disturbance is not None else 0.0
+            phase_names.append(ph.name)
+            if k == n - 1:
+                break
+            lp = lock_pos
+            for j in range(self.substeps):
+                tj = t + j * h
+                args = (tau, lp, lock_on, lock_k, lock_c)
+                k1 = self._rhs(tj, x, *args)
+                k2 = self._rhs(tj + h / 2, x + h / 2 * k1, *args)
+                k3 = self._rhs(tj + h / 2, x + h / 2 * k2, *args)
+                k4 = self._rhs(tj + h, x + h * k3, *args)
+                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            if not np.all(np.isfinite(x)):
+                raise FloatingPointError(f"the plant state diverged at t = {t + Ts:.4f} s")
+        cols = {"t": np.arange(n) * Ts}
+        for key in ("q", "dq", "qd", "dqd", "tau", "taud"):
+            for j in range(3):
+                cols[f"{key}{j + 1}"] = rec[key][:, j]
+        frame = pd.DataFrame(cols)
+        frame["phase"] = pd.Series(phase_names, dtype="string")
+        for key, val in extras.items():
+            frame[key] = val
+        return SimulationResult(frame=frame, events=events)
