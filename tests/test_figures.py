@@ -1,0 +1,167 @@
+"""Tests of replicate.figures: every figure from synthetic parquet inputs."""
+
+from __future__ import annotations
+
+import ast
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from replicate import figures, io
+
+ROOT = Path(__file__).resolve().parents[1]
+STYLE = {"width_in": 3.5, "height_in": 2.6, "dpi": 40}
+
+
+def synthetic_trajectory(markov=False, Ts=0.01, t_end=6.0):
+    t = np.arange(0.0, t_end + Ts / 2, Ts)
+    s = np.clip(t / 4.0, 0, 1)
+    shape = 10 * s**3 - 15 * s**4 + 6 * s**5
+    cols = {"t": t}
+    for j, qf in enumerate((20.0, -30.0, 30.0), start=1):
+        qd = np.radians(qf) * shape
+        cols[f"qd{j}"] = qd
+        cols[f"dqd{j}"] = np.gradient(qd, t)
+        cols[f"q{j}"] = qd + 0.01 * np.sin(5 * t + j)
+        cols[f"dq{j}"] = np.gradient(cols[f"q{j}"], t)
+        cols[f"tau{j}"] = 0.1 * j * np.cos(3 * t)
+        cols[f"taud{j}"] = np.where(t >= 2.0, 0.05 * np.sin(4 * np.pi * t), 0.0)
+    df = pd.DataFrame(cols)
+    ph = np.where(t < 3.0, "AAA", np.where(t < 4.0, "APA_u", "APA_l"))
+    df["phase"] = pd.Series(ph, dtype="string")
+    if markov:
+        df["mode"] = np.where(t < 1.0, 1, np.where(t < 3.0, 5, np.where(t < 4.0, 13, 21)))
+    return df
+
+
+def markov_P():
+    P = np.zeros((24, 24))
+    I8 = np.eye(8)
+    P[:8, :8] = 0.09 + 0.18 * I8
+    P[:8, 8:16] = 0.10 * I8
+    for a, b in ((8, 16), (16, 8)):
+        P[a:a + 8, a:a + 8] = 0.08 + 0.16 * I8
+        P[a:a + 8, b:b + 8] = 0.20 * I8
+    return P
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("fig")
+    out = {}
+    for fig, (folder, stem, quantity) in figures.FIGURE_SPECS.items():
+        if quantity == "model":
+            p = root / "gains" / folder / f"{stem}.parquet"
+            if not p.exists():
+                io.write_gains(p, {"P": markov_P(), "gamma": 10.0})
+        else:
+            p = root / "trajectories" / folder / f"{stem}.parquet"
+            if not p.exists():
+                io.write_trajectory(p, synthetic_trajectory(markov=stem == "markovian"))
+        out[fig] = p
+    return out
+
+
+@pytest.mark.parametrize("fig", sorted(figures.FIGURE_SPECS))
+def test_every_figure_writes_pdf_and_png(fig, inputs, tmp_path):
+    pdf, png = tmp_path / f"fig{fig}.pdf", tmp_path / f"fig{fig}.png"
+    assert figures.cli(["--fig", fig, "--inputs", str(inputs[fig]), "--style",
+                        json.dumps(STYLE), "--opts", "{}", "--pdf", str(pdf),
+                        "--png", str(png)]) == 0
+    assert pdf.read_bytes()[:4] == b"%PDF" and pdf.stat().st_size > 1000
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 500
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+@pytest.mark.parametrize("fig", ["02", "05", "09", "14", "19", "20"])
+def test_joint_figures_use_the_paper_line_styles(fig, inputs):
+    f = figures.make_figure(fig, inputs[fig], STYLE, {})
+    ax = f.axes[0]
+    joints = {ln.get_label(): ln for ln in ax.get_lines() if ln.get_label().startswith("joint")}
+    assert {k: v.get_linestyle() for k, v in joints.items()} == {
+        "joint 1": "--", "joint 2": "-", "joint 3": ":"}
+    assert all(ln.get_color() in ("k", "black") for ln in joints.values())
+    df, _ = io.read_trajectory(inputs[fig])
+    y = joints["joint 3"].get_ydata()
+    if figures.FIGURE_SPECS[fig][2] == "position":
+        assert np.allclose(y, np.degrees(df["q3"]))          # degrees
+        assert ax.get_ylabel().startswith("Position (deg")
+        refs = [ln for ln in ax.get_lines() if ln.get_gid() == "reference"]
+        assert len(refs) == 3 and all(ln.get_linewidth() < joints["joint 1"].get_linewidth()
+                                      for ln in refs)
+    else:
+        assert np.allclose(y, df["tau3"])                      # N m
+        assert ax.get_ylabel() == "Torque (N m)"
+    assert ax.get_xlabel() == "Time (s)"
+    events = sorted(ln.get_xdata()[0] for ln in ax.get_lines() if ln.get_gid() == "event")
+    assert events == pytest.approx([2.0, 3.0, 4.0])
+
+
+def test_event_lines():
+    df = synthetic_trajectory()
+    assert [lbl for _, lbl in figures.event_lines(df)] == ["disturbance", "APA_u", "APA_l"]
+    df["phase"] = pd.Series(["AAA"] * len(df), dtype="string")
+    df["taud1"] = df["taud2"] = df["taud3"] = 0.0
+    df["mode"] = np.where(df["t"] < 4.0, 8, 16)
+    assert figures.event_lines(df) == [(pytest.approx(4.0), "fault")]
+
+
+def test_fig21_is_a_step_plot_of_the_mode(inputs):
+    f = figures.make_figure("21", inputs["21"], STYLE, {})
+    ax = f.axes[0]
+    (step,) = [ln for ln in ax.get_lines() if ln.get_label() == "mode"]
+    assert step.get_drawstyle() == "steps-post"
+    assert set(np.unique(step.get_ydata())) == {1, 5, 13, 21}
+    assert ax.get_ylim() == (0.5, 24.5)
+
+
+def test_fig21_rejects_a_run_without_modes(tmp_path):
+    p = tmp_path / "markov_fault" / "markovian.parquet"
+    io.write_trajectory(p, synthetic_trajectory())
+    with pytest.raises(ValueError, match="'mode' column"):
+        figures.make_figure("21", p, STYLE, {})
+
+
+def test_fig18_draws_the_block_structure(inputs):
+    f = figures.make_figure("18", inputs["18"], STYLE, {})
+    ax = f.axes[0]
+    arrows = [p.get_gid() for p in ax.patches if (p.get_gid() or "").startswith("arrow")]
+    # P_f: 8 arrows AAA -> APA_u; P_s: 8 + 8 between APA_u and APA_l; no arrow for P_0
+    assert arrows.count("arrow-0-1") == 8
+    assert arrows.count("arrow-1-2") == 8 and arrows.count("arrow-2-1") == 8
+    assert not {"arrow-1-0", "arrow-0-2", "arrow-2-0"} & set(arrows)
+    texts = " ".join(t.get_text() for t in ax.texts)
+    assert "0.27 on diag., 0.09 off" in texts and "0.1 I" in texts and "0.2 I" in texts
+    assert all(str(m) in [t.get_text() for t in ax.texts] for m in range(1, 25))
+    with pytest.raises(ValueError, match="stochastic"):
+        figures.plot_markov_model(np.ones((24, 24)), STYLE)
+    with pytest.raises(ValueError, match=r"\(24, 24\)"):
+        figures.plot_markov_model(np.eye(8), STYLE)
+
+
+def test_bad_options_and_inputs_raise(inputs, tmp_path):
+    with pytest.raises(ValueError, match="figures.fig05.colour: unknown option"):
+        figures.make_figure("05", inputs["05"], STYLE, {"colour": "red"})
+    with pytest.raises(ValueError, match="ylim"):
+        figures.make_figure("05", inputs["05"], STYLE, {"ylim": [1, 0]})
+    with pytest.raises(ValueError, match="figures.style.dpi"):
+        figures.make_figure("05", inputs["05"], {"dpi": -1}, {})
+    with pytest.raises(ValueError, match="is not .../fully_actuated/game_theory.parquet"):
+        figures.make_figure("05", inputs["02"], STYLE, {})
+    f = figures.make_figure("02", inputs["02"], STYLE, {"xlim": [1.0, 3.0], "ylim": [-40, 40],
+                                                        "show_reference": False})
+    ax = f.axes[0]
+    assert ax.get_xlim() == (1.0, 3.0) and ax.get_ylim() == (-40.0, 40.0)
+    assert not [ln for ln in ax.get_lines() if ln.get_gid() == "reference"]
+
+
+def test_snakefile_mapping_matches_figure_specs():
+    tree = ast.parse((ROOT / "workflow" / "rules" / "figures.smk").read_text().split(
+        "# Fig. 18 reads")[0])
+    (assign,) = [n for n in tree.body if isinstance(n, ast.Assign)
+                 and n.targets[0].id == "FIGURES"]
+    mapping = ast.literal_eval(assign.value)
+    assert mapping == {k: v[:2] for k, v in figures.FIGURE_SPECS.items()}
