@@ -116,11 +116,19 @@ quasi_lpv:
     L: 5
     xn_iterations: 2
 
+# Markov-jump H-infinity design (Section VII); conventions in docs/assumptions.d/markov.md.
 markov:
-  Ts: 0.02
+  Ts: 0.02                              # ZOH sampling period of the design (A-MJ-2)
   transition: data/markov_transition.csv
-  gamma_bisection_tol: 0.01
-  gamma_max: 1000.0
+  points_deg: [5.0, 15.0]               # Table III: one linearization point per area
+  area_boundary_deg: 10.0               # areas of each joint: q < 10 deg / q >= 10 deg
+  gamma_bisection_tol: 0.01             # relative: stop when hi - lo <= tol * hi
+  gamma_max: 1000.0                     # upper end of the bisection (must be feasible)
+  riccati_tol: 1.0e-10                  # value iteration: max|dX| <= tol * max(1, max|X|)
+  riccati_max_iter: 20000
+  pd_discretization: sampled            # sampled: A = Ad - Bd K; continuous: ZOH of A - B K
+  performance_output: torque            # torque: z = [e; tau]; input: z = [e; u]
+  padding: hold                         # joints outside q_c: hold (A diagonal 1) | zero
   pd_gains:
     AAA:
       KP: [[0.2, 0.0, 0.0], [0.0, 0.15, 0.0], [0.0, 0.0, 0.12]]
@@ -133,11 +141,16 @@ markov:
       KD: [[0.27, 0.02], [0.01, 0.01]]
 
 figures:
+  # shared by every figure (A-FIG-1); font_size in pt, line_width in pt
   style:
     width_in: 3.5
     height_in: 2.6
     dpi: 150
-  # per-figure options; changing one reruns only that figure's rule
+    font_size: 7.0
+    line_width: 1.0
+  # per-figure options; changing one reruns only that figure's rule. Keys (all optional):
+  # xlim/ylim: [low, high]; show_reference, show_events, legend: true/false; title: text;
+  # width_in/height_in: override the style's size (Fig. 18 defaults to 7.0 x 4.6 in).
   fig02: {}
   fig03: {}
   fig04: {}
@@ -160,5 +173,5 @@ figures:
   fig21: {}
 
 compare:
-  reference_dir: data/reference
-  rel_tol: 0.10        # a reproduced number "matches" within 10 % of the paper's
+  reference_dir: data/reference   # transcribed paper numbers, claims, explanations
+  rel_tol: 0.10        # a reproduced number "matches" within 10 % of the paper's (A-CMP-11)

@@ -188,13 +188,20 @@ properties:
       APA_l: {$ref: "#/$defs/lpv_phase"}
   markov:
     type: object
-    additionalProperties: true
+    additionalProperties: false
     required: [Ts, transition, pd_gains]
     properties:
       Ts: {$ref: "#/$defs/positive"}
       transition: {type: string}
-      gamma_bisection_tol: {$ref: "#/$defs/positive"}
+      points_deg: {$ref: "#/$defs/vec2"}
+      area_boundary_deg: {type: number}
+      gamma_bisection_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
       gamma_max: {$ref: "#/$defs/positive"}
+      riccati_tol: {$ref: "#/$defs/positive"}
+      riccati_max_iter: {type: integer, minimum: 1}
+      pd_discretization: {enum: [sampled, continuous]}
+      performance_output: {enum: [torque, input]}
+      padding: {enum: [hold, zero]}
       pd_gains:
         type: object
         required: [AAA, APA_u, APA_l]
@@ -205,20 +212,35 @@ properties:
           APA_l: {type: object, required: [KP, KD], properties: {KP: {$ref: "#/$defs/matrix"}, KD: {$ref: "#/$defs/matrix"}}}
   figures:
     type: object
-    additionalProperties: true
+    additionalProperties: false
     required: [style]
     properties:
       style:
         type: object
-        additionalProperties: true
+        additionalProperties: false
         properties:
           width_in: {$ref: "#/$defs/positive"}
           height_in: {$ref: "#/$defs/positive"}
           dpi: {type: integer, minimum: 20}
+          font_size: {$ref: "#/$defs/positive"}
+          line_width: {$ref: "#/$defs/positive"}
+    patternProperties:
+      "^fig(0[2-9]|1[0-9]|2[01])$":
+        type: object
+        additionalProperties: false
+        properties:
+          xlim: {$ref: "#/$defs/vec2"}
+          ylim: {$ref: "#/$defs/vec2"}
+          show_reference: {type: boolean}
+          show_events: {type: boolean}
+          legend: {type: boolean}
+          title: {type: string}
+          width_in: {$ref: "#/$defs/positive"}
+          height_in: {$ref: "#/$defs/positive"}
   compare:
     type: object
-    additionalProperties: true
+    additionalProperties: false
     required: [reference_dir, rel_tol]
     properties:
       reference_dir: {type: string}
-      rel_tol: {$ref: "#/$defs/positive"}
+      rel_tol: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}

@@ -15,7 +15,7 @@ import importlib
 import sys
 
 COMMANDS = {
-    "table1": ("replicate.tables", "cli_table1", "write Table I (and the errata) from data/"),
+    "table1": ("replicate.tables", "cli_table1", "write Table I from data/uarm2_parameters.csv"),
     "synth-game-theory": ("replicate.controllers.game_theory", "cli",
                           "game-theory H-infinity design of one phase (Section V)"),
     "synth-quasi-lpv": ("replicate.controllers.quasi_lpv", "cli",
@@ -28,6 +28,7 @@ COMMANDS = {
     "figure": ("replicate.figures", "cli", "draw one figure from parquet inputs"),
     "tables": ("replicate.tables", "cli", "write Tables II-IV"),
     "compare": ("replicate.compare", "cli", "write the comparison report"),
+    "readme": ("replicate.readme", "cli", "splice the generated headline rows into README.md"),
 }
 
 

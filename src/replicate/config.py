@@ -103,11 +103,17 @@ def check_transition_matrix(P, key: str = "markov.transition", tol: float = 1e-9
 
 
 def read_transition_matrix(path, key: str = "markov.transition") -> np.ndarray:
-    """Read a headerless or headed CSV of probabilities and check it."""
+    """Read a headerless or headed CSV of probabilities and check it.
+
+    A header ``from_mode,1,2,...,N`` (the format of ``data/markov_transition.csv``, see
+    ``replicate.controllers.markov.read_transition``) marks a first column of mode labels
+    ``1..N``, which is dropped.
+    """
     path = Path(path)
     if not path.is_file():
         _fail(key, str(path), "an existing CSV file")
     rows = []
+    labelled = False
     with open(path, newline="") as fh:
         for line in csv.reader(fh):
             if not line or line[0].startswith("#"):
@@ -117,7 +123,13 @@ def read_transition_matrix(path, key: str = "markov.transition") -> np.ndarray:
             except ValueError:
                 if rows:
                     _fail(key, str(path), "a CSV of numbers", f"row {len(rows) + 1}: {line[:4]}")
+                labelled = line[0].strip() == "from_mode"
                 continue  # a header line
+    if labelled:
+        labels = [r[0] for r in rows]
+        if labels != list(range(1, len(rows) + 1)):
+            _fail(key, str(path), "a from_mode column 1..N", f"got {labels[:6]}")
+        rows = [r[1:] for r in rows]
     if not rows or len({len(r) for r in rows}) != 1:
         _fail(key, str(path), "a rectangular CSV of numbers")
     return check_transition_matrix(rows, key)
@@ -230,6 +242,9 @@ def plant_parameters(plant_cfg: dict, base=None):
     """The true plant's parameters from the ``plant`` section."""
     from replicate import model
 
+    kinds = ("nominal", "scaled", "payload")
+    if plant_cfg.get("kind") not in kinds:
+        _fail("plant.kind", plant_cfg.get("kind"), f"one of {', '.join(kinds)}")
     base = model.nominal_parameters() if base is None else base
     if plant_cfg["kind"] == "nominal":
         return base

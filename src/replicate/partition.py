@@ -23,6 +23,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -177,6 +178,14 @@ class Partition:
         """``n_a``: the size of ``q_c``."""
         return len(self.controlled)
 
+    @cached_property
+    def blocks(self) -> dict[str, tuple]:
+        """``np.ix_`` index pairs of the blocks used by eq. (5)-(8), cached."""
+        a, u = list(self.active), list(self.unlocked_passive)
+        c, r = list(self.controlled), list(self.remaining)
+        return {"ur": np.ix_(u, r), "ar": np.ix_(a, r), "ac": np.ix_(a, c),
+                "uc": np.ix_(u, c), "cc": np.ix_(c, c), "a": a, "u": u, "c": c, "r": r}
+
     @property
     def label(self) -> str:
         """Short label, e.g. ``APA[c=2,3;l=]``."""
@@ -242,24 +251,25 @@ def reduced_dynamics(
     C = model.coriolis(q, dq, params) if C is None else C
     F = model.friction(dq, params)
     G = model.gravity(q, params)
-    a, u = list(part.active), list(part.unlocked_passive)
-    c, r = list(part.controlled), list(part.remaining)
+    ix = part.blocks
+    a, u = ix["a"], ix["u"]
     b = C @ dq + F + G
     if u:
-        M_ur = M[np.ix_(u, r)]
+        M_ur = M[ix["ur"]]
         if abs(np.linalg.det(M_ur)) < 1e-12 * max(1.0, np.abs(M_ur).max() ** len(u)):
             raise ValueError(
                 f"partition {part.label}: M_ur is singular at q = {q.tolist()} rad; the "
                 "passive joints cannot be driven through the dynamic coupling"
             )
         M_ur_inv = np.linalg.inv(M_ur)
-        coupling = M[np.ix_(a, r)] @ M_ur_inv
+        coupling = M[ix["ar"]] @ M_ur_inv
     else:
         M_ur_inv = np.zeros((0, 0))
         coupling = np.zeros((len(a), 0))
-    Mbar = M[np.ix_(a, c)] - coupling @ M[np.ix_(u, c)]
-    Cbar = C[np.ix_(a, c)] - coupling @ C[np.ix_(u, c)]
-    Dbar = C[np.ix_(a, r)] - coupling @ C[np.ix_(u, r)]
+    M_uc = M[ix["uc"]]
+    Mbar = M[ix["ac"]] - coupling @ M_uc
+    Cbar = C[ix["ac"]] - coupling @ C[ix["uc"]]
+    Dbar = C[ix["ar"]] - coupling @ C[ix["ur"]]
     Fbar = F[a] - coupling @ F[u]
     Gbar = G[a] - coupling @ G[u]
     bbar = b[a] - coupling @ b[u]
@@ -272,7 +282,7 @@ def reduced_dynamics(
         bbar=bbar,
         coupling=coupling,
         M_ur_inv=M_ur_inv,
-        M_uc=M[np.ix_(u, c)],
+        M_uc=M_uc,
         b_u=b[u],
     )
 

@@ -214,9 +214,10 @@ class Disturbance:
         if t < self.start:
             return np.zeros(3)
         s = t if self.time_base == "absolute" else t - self.start
-        return np.asarray(self.amplitude) * np.exp(-np.asarray(self.decay) * s) * math.sin(
-            self.omega * s
-        )
+        a, lam = self.amplitude, self.decay
+        w = math.sin(self.omega * s)
+        return np.array([a[0] * math.exp(-lam[0] * s) * w, a[1] * math.exp(-lam[1] * s) * w,
+                         a[2] * math.exp(-lam[2] * s) * w])
 
 
 @dataclass(frozen=True)
@@ -310,13 +311,16 @@ class Simulation:
     # the plant's right-hand side -----------------------------------------------
     def _rhs(self, t, x, tau_motor, lock_pos, lock_on, lock_k, lock_c):
         q, dq = x[:3], x[3:]
-        tau = tau_motor.copy()
+        tau = tau_motor
         if self.disturbance is not None:
             tau = tau + self.disturbance(t)
         if lock_pos is not None:
             s = 1.0 - math.exp(-max(t - lock_on, 0.0) / self.brakes.lag)
             tau = tau - s * (lock_k * (q - lock_pos) + lock_c * dq)
-        return np.concatenate((dq, model.forward_dynamics(q, dq, tau, self.plant)))
+        out = np.empty(6)
+        out[:3] = dq
+        out[3:] = model.forward_dynamics(q, dq, tau, self.plant)
+        return out
 
     def run(self) -> SimulationResult:
         """Simulate from ``t = 0`` to ``t_end``; return one row per control sample."""

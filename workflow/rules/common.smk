@@ -49,7 +49,7 @@ def all_gains():
 
 
 def simulation_gains(wildcards):
-    """Input function of rule simulate: {phase: gains file}."""
+    """Input function of the simulate rule, mapping each phase to its gains file."""
     if wildcards.controller not in RUNS.get(wildcards.experiment, []):
         raise ValueError(
             f"experiment {wildcards.experiment!r} is not run with controller "
@@ -76,4 +76,8 @@ def simulation_params(experiment):
 def final_outputs():
     figs = [f"figures/fig{n}.{ext}" for n in FIGURE_NUMBERS for ext in ("pdf", "png")]
     tables = [f"results/tables/table{i}.{ext}" for i in (1, 2, 3, 4) for ext in ("csv", "md")]
-    return figs + tables + ["results/comparison.md", "results/disturbance_ratio.csv"]
+    return figs + tables + [
+        "results/comparison.md",
+        "results/comparison_headline.md",
+        "results/disturbance_ratio.csv",
+    ]

@@ -197,7 +197,8 @@ class GameTheoryController:
         dq = self._held(dq)
         M = model.inertia(q, self.params)
         C = model.coriolis(q, dq, self.params)
-        M_cc, C_cc = M[np.ix_(c, c)], C[np.ix_(c, c)]
+        cc = self.partition.blocks["cc"]
+        M_cc, C_cc = M[cc], C[cc]
         # eq. (17) / (31): the acceleration the controlled joints need
         ddq_c = ref.ddqd[c] - self.T11_inv_T12 @ e_dot - self.T11_inv @ np.linalg.solve(
             M_cc, C_cc @ s - u
