@@ -93,14 +93,19 @@ def _settled(exp: dict, qf: np.ndarray, min_duration: float) -> JointSettled:
     )
 
 
-def _apa_phases(exp: dict, qf: np.ndarray, ctrl, replan_first: bool, first_ref=None):
-    """Phases APA_u (q_c = [q2, q3]) then APA_l (q_c = [q1, q3], joint 2 locked)."""
+def _apa_phases(exp: dict, qf: np.ndarray, ctrl, replan_first: bool, first_ref=None,
+                t_start: float = 0.0):
+    """Phases APA_u (q_c = [q2, q3]) then APA_l (q_c = [q1, q3], joint 2 locked).
+
+    APA_u lasts at least until its reference has arrived (A-EXP-3): ``T1`` for a new
+    quintic, or the rest of the running reference ``first_ref`` after ``t_start``.
+    """
     T1, T2 = exp["phase1_durations_s"], exp["phase2_durations_s"]
     if replan_first:
         ref1 = Replan(target=qf, durations=(T1[0], T1[0], T1[1]), hold=(0,))
         min1 = max(T1)
     else:
-        ref1, min1 = first_ref, 0.0
+        ref1, min1 = first_ref, max(0.0, first_ref.trajectory.end_time - t_start)
     ref2 = Replan(target=qf, durations=(T2[0], T2[0], T2[1]), hold=(1,))
     return [
         Phase("APA_u", ctrl("APA_u"), reference=ref1, until=_settled(exp, qf, min1)),
@@ -150,14 +155,16 @@ def build_simulation(name: str, cfg: dict, ctrl: Callable[[str], object]) -> Sim
     faults = (Fault(joint=joint, time=t_fault),)
     if name == "fault_no_brakes":
         # A-EXP-4: the APA_u controller takes over the running reference
-        phases = [aaa, *_apa_phases(exp, qf, ctrl, replan_first=False, first_ref=ref)]
+        phases = [aaa, *_apa_phases(exp, qf, ctrl, replan_first=False, first_ref=ref,
+                                    t_start=t_fault)]
     elif name == "fault_brakes":
         brake = Phase("brake", None, locked=(0, 1, 2), until=AfterDuration(exp["brake_time_s"]))
         phases = [aaa, brake, *_apa_phases(exp, qf, ctrl, replan_first=True)]
     else:  # markov_fault: the Markov chain keeps the reference (Section VII-C)
         phases = [
             aaa,
-            Phase("APA_u", ctrl("APA_u"), reference=ref, until=_settled(exp, qf, 0.0)),
+            Phase("APA_u", ctrl("APA_u"), reference=ref,
+                  until=_settled(exp, qf, max(0.0, ref.trajectory.end_time - t_fault))),
             Phase("APA_l", ctrl("APA_l"), reference=ref, locked=(1,)),
         ]
     return Simulation(phases=phases, configuration="AAA", faults=faults, **common)

@@ -1,8 +1,14 @@
 # Helpers shared by the rules. Imported at DAG-build time: keep it light (no cvxpy,
 # matplotlib or pandas); replicate.config needs only the standard library and numpy.
 import json
+import os
 
 from replicate.config import check_config
+
+# Two jobs share two cores: keep BLAS single-threaded in every job (dense eigenvalue
+# problems of the Markov check were 10x slower with threads fighting for the cores).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 # Semantic checks of every configuration value before any rule runs (the schema was
 # applied by validate() in the Snakefile). A broken rule stops here with key, value, rule.

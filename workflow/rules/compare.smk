@@ -53,6 +53,8 @@ rule compare:
         cfg=lambda w: json.dumps(config["compare"], sort_keys=True),
     log:
         "logs/compare/compare.log",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate compare --params {params.cfg:q} "
         "--reference {input.reference:q} --tables {input.tables:q} "

@@ -14,6 +14,8 @@ rule simulate:
     wildcard_constraints:
         experiment="fully_actuated|underactuated|fault_no_brakes|fault_brakes|markov_fault",
         controller="game_theory|quasi_lpv|markovian",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate simulate --experiment {wildcards.experiment} "
         "--controller {wildcards.controller} --gains {params.gains} "
@@ -32,6 +34,8 @@ rule disturbance_ratio:
         table="results/disturbance_ratio.csv",
     log:
         "logs/disturbance_ratio.log",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate disturbance-ratio --trajectories {input.fully_actuated:q} "
         "{input.underactuated:q} --out {output.table:q} > {log} 2>&1"

@@ -47,6 +47,8 @@ rule figure:
         "logs/figure/fig{fig}.log",
     wildcard_constraints:
         fig="|".join(FIGURES),
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate figure --fig {wildcards.fig} --inputs {input.data:q} "
         "--style {params.style:q} --opts {params.opts:q} "

@@ -10,6 +10,8 @@ rule game_theory_gains:
         "logs/game_theory_gains/{phase}.log",
     wildcard_constraints:
         phase="AAA|APA_u|APA_l",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate synth-game-theory --phase {wildcards.phase} "
         "--params {params.cfg:q} --out {output.gains:q} > {log} 2>&1"

@@ -13,6 +13,8 @@ rule markov_gains:
         cfg=lambda w: json.dumps(config["markov"], sort_keys=True),
     log:
         "logs/markov_gains.log",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate synth-markov --params {params.cfg:q} "
         "--transition {input.transition:q} --out {output.gains:q} > {log} 2>&1"

@@ -11,6 +11,8 @@ rule table1:
         md="results/tables/table1.md",
     log:
         "logs/table1/table1.log",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate table1 --parameters {input.parameters:q} "
         "--csv {output.csv:q} --md {output.md:q} > {log:q} 2>&1"
@@ -33,6 +35,8 @@ rule table2:
         md="results/tables/table2.md",
     log:
         "logs/table2/table2.log",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate tables --table 2 --inputs {input.gains:q} "
         "--reference {input.reference:q} --csv {output.csv:q} --md {output.md:q} "
@@ -50,6 +54,8 @@ rule table3:
         md="results/tables/table3.md",
     log:
         "logs/table3/table3.log",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate tables --table 3 --inputs {input.gains:q} "
         "--reference {input.reference:q} --csv {output.csv:q} --md {output.md:q} "
@@ -69,6 +75,8 @@ rule table4:
         md="results/tables/table4.md",
     log:
         "logs/table4/table4.log",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate tables --table 4 --inputs {input.trajectories:q} "
         "--reference {input.reference:q} --csv {output.csv:q} --md {output.md:q} "
