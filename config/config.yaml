@@ -92,6 +92,10 @@ game_theory:
   APA_u: {Q1: 1.0, Q2: 4.0, Q12: 0.0, R: 3.5, gamma: 1.9}
   APA_l: {Q1: 1.0, Q2: 4.0, Q12: 0.0, R: 3.5, gamma: 1.9}
 
+# Quasi-LPV H-infinity designs (Section IV, VI-A, VI-B); docs/assumptions.d/quasi_lpv.md and
+# docs/quasi_lpv_gamma.md. Rates: deg/s for positions, deg/s^2 for the velocity parameter
+# of APA_l (the key keeps the _deg_s suffix). APA_l's basis is printed with a duplicate;
+# the duplicate is dropped as linearly dependent (A-QLPV-5).
 quasi_lpv:
   solver: CLARABEL
   AAA:
@@ -101,6 +105,15 @@ quasi_lpv:
     basis: [one, cos_rho1, cos_rho2]
     L: 5
     xn_iterations: 2
+    velocity: {mode: zero, bound_deg_s: [50.0, 50.0, 50.0]}  # A-QLPV-3: dq in A(rho)
+    design_q_deg: [0.0, 0.0, 0.0]   # A-QLPV-2: q = design_q + rho (scheduled joints)
+    k_max: 20.0                     # A-QLPV-6: ||K(rho)|| <= k_max = 0.1 / Ts (1/s, 1/s^2)
+    infimum_k_max: 1.0e+6           # bound used to approach the unbounded-gain infimum
+    backoff: 0.01                   # certified gamma = (1 + backoff) * X-N optimum
+    lmi_margin: 1.0e-7              # strict LMIs as <= -lmi_margin I
+    xn_rtol: 1.0e-4                 # X-N stops when gamma changes less than this
+    certificate: {refine: 4, random_points: 200}   # check grid 4x finer + random points
+    Ts_s: 0.005                     # sampled-data check period (= simulation.Ts)
   APA_u:
     scheduling: [q2_err, q3_err]
     box_deg: [[-30.0, 30.0], [-30.0, 30.0]]
@@ -108,6 +121,15 @@ quasi_lpv:
     basis: [one, cos_rho1, cos_rho2]
     L: 5
     xn_iterations: 2
+    velocity: {mode: zero, bound_deg_s: [50.0, 50.0, 50.0]}  # A-QLPV-3: dq in A(rho)
+    design_q_deg: [0.0, 0.0, 0.0]   # A-QLPV-2: q = design_q + rho (scheduled joints)
+    k_max: 20.0                     # A-QLPV-6: ||K(rho)|| <= k_max = 0.1 / Ts (1/s, 1/s^2)
+    infimum_k_max: 1.0e+6           # bound used to approach the unbounded-gain infimum
+    backoff: 0.01                   # certified gamma = (1 + backoff) * X-N optimum
+    lmi_margin: 1.0e-7              # strict LMIs as <= -lmi_margin I
+    xn_rtol: 1.0e-4                 # X-N stops when gamma changes less than this
+    certificate: {refine: 4, random_points: 200}   # check grid 4x finer + random points
+    Ts_s: 0.005                     # sampled-data check period (= simulation.Ts)
   APA_l:
     scheduling: [q3_err, dq3_err]
     box_deg: [[-30.0, 30.0], [-50.0, 50.0]]
@@ -115,8 +137,16 @@ quasi_lpv:
     basis: [one, cos_rho1, cos_rho1]
     L: 5
     xn_iterations: 2
+    velocity: {mode: zero, bound_deg_s: [50.0, 50.0, 50.0]}  # A-QLPV-3: dq in A(rho)
+    design_q_deg: [0.0, 0.0, 0.0]   # A-QLPV-2: q = design_q + rho (scheduled joints)
+    k_max: 20.0                     # A-QLPV-6: ||K(rho)|| <= k_max = 0.1 / Ts (1/s, 1/s^2)
+    infimum_k_max: 1.0e+6           # bound used to approach the unbounded-gain infimum
+    backoff: 0.01                   # certified gamma = (1 + backoff) * X-N optimum
+    lmi_margin: 1.0e-7              # strict LMIs as <= -lmi_margin I
+    xn_rtol: 1.0e-4                 # X-N stops when gamma changes less than this
+    certificate: {refine: 4, random_points: 200}   # check grid 4x finer + random points
+    Ts_s: 0.005                     # sampled-data check period (= simulation.Ts)
 
-# Markov-jump H-infinity design (Section VII); conventions in docs/assumptions.d/markov.md.
 markov:
   Ts: 0.02                              # ZOH sampling period of the design (A-MJ-2)
   transition: data/markov_transition.csv

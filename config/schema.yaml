@@ -42,7 +42,7 @@ $defs:
       gamma: {$ref: "#/$defs/positive"}
   lpv_phase:
     type: object
-    additionalProperties: true
+    additionalProperties: false
     required: [scheduling, box_deg, rate_deg_s, basis, L, xn_iterations]
     properties:
       scheduling:
@@ -57,12 +57,44 @@ $defs:
         type: array
         items: {$ref: "#/$defs/positive"}
         minItems: 1
-      basis:
-        type: array
-        items: {enum: [one, cos_rho1, cos_rho2, sin_rho1, sin_rho2]}
-        minItems: 1
-      L: {type: integer}
+      basis: {$ref: "#/$defs/lpv_basis"}
+      n_basis: {$ref: "#/$defs/lpv_basis"}
+      L: {type: integer, minimum: 2}
       xn_iterations: {type: integer, minimum: 0}
+      velocity:
+        type: object
+        additionalProperties: false
+        properties:
+          mode: {enum: [zero, vertices]}
+          bound_deg_s: {$ref: "#/$defs/vec3"}
+      design_q_deg: {$ref: "#/$defs/vec3"}
+      k_max:
+        oneOf:
+          - {$ref: "#/$defs/positive"}
+          - {type: "null"}
+      infimum_k_max: {$ref: "#/$defs/positive"}
+      backoff: {$ref: "#/$defs/positive"}
+      lmi_margin: {type: number, minimum: 0}
+      xn_rtol: {type: number, minimum: 0}
+      certificate:
+        type: object
+        additionalProperties: false
+        properties:
+          refine: {type: integer, minimum: 1}
+          random_points: {type: integer, minimum: 0}
+      Ts_s: {$ref: "#/$defs/positive"}
+      solver_options:
+        type: object
+        additionalProperties: false
+        properties:
+          CLARABEL: {type: object}
+          SCS: {type: object}
+  lpv_basis:
+    type: array
+    items:
+      type: string
+      pattern: "^(one|(cos|sin)_rho[1-9][0-9]*)$"
+    minItems: 1
   matrix:
     type: array
     items:

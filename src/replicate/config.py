@@ -235,7 +235,23 @@ def check_config(cfg: dict, root: str | Path = ".") -> dict:
     _check_game_theory(cfg)
     _check_quasi_lpv(cfg)
     _check_markov(cfg, root)
+    _check_reference(cfg, root)
     return cfg
+
+
+def _check_reference(cfg: dict, root: Path) -> None:
+    """The reference tables exist and have their columns (values are checked by compare)."""
+    from replicate import compare  # standard library + numpy at import time
+
+    ref = root / cfg["compare"]["reference_dir"]
+    if not ref.is_dir():
+        _fail("compare.reference_dir", cfg["compare"]["reference_dir"], "an existing folder")
+    for name, spec in compare.REFERENCE_FILES.items():
+        try:
+            compare._read_csv_rows(ref / name, spec.columns)
+        except ValueError as exc:
+            raise ConfigError("compare.reference_dir", cfg["compare"]["reference_dir"],
+                              f"a complete reference folder: {exc}") from exc
 
 
 def plant_parameters(plant_cfg: dict, base=None):

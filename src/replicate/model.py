@@ -147,8 +147,13 @@ def load_parameters(path: str | os.PathLike | None = None) -> ArmParameters:
 
 @lru_cache(maxsize=1)
 def nominal_parameters() -> ArmParameters:
-    """The nominal parameters of Table I (cached)."""
-    return load_parameters()
+    """The nominal parameters of Table I (cached).
+
+    Read from ``$REPLICATE_PARAMETERS`` when set (the workflow sets it to the file named by
+    the config key ``model.parameters``), else from ``data/uarm2_parameters.csv``.
+    """
+    env = os.environ.get("REPLICATE_PARAMETERS")
+    return load_parameters(env if env else None)
 
 
 def perturbed_parameters(

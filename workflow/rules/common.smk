@@ -9,6 +9,11 @@ from replicate.config import check_config
 # problems of the Markov check were 10x slower with threads fighting for the cores).
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+# The arm parameters of config model.parameters (Table I) are the nominal model of every job
+# (replicate.model.nominal_parameters reads REPLICATE_PARAMETERS).
+os.environ["REPLICATE_PARAMETERS"] = os.path.abspath(
+    os.path.join(workflow.basedir, config["model"]["parameters"])
+)
 
 # Semantic checks of every configuration value before any rule runs (the schema was
 # applied by validate() in the Snakefile). A broken rule stops here with key, value, rule.

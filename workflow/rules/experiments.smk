@@ -4,11 +4,12 @@
 rule simulate:
     input:
         unpack(simulation_gains),
+        arm=config["model"]["parameters"],
     output:
         trajectory="results/trajectories/{experiment}/{controller}.parquet",
     params:
         cfg=lambda w: simulation_params(w.experiment),
-        gains=lambda w, input: " ".join(f"{k}={v}" for k, v in input.items()),
+        gains=lambda w, input: " ".join(f"{k}={v}" for k, v in input.items() if k != "arm"),
     log:
         "logs/simulate/{experiment}/{controller}.log",
     wildcard_constraints:

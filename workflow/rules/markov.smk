@@ -5,8 +5,8 @@
 
 rule markov_gains:
     input:
-        transition="data/markov_transition.csv",
-        arm="data/uarm2_parameters.csv",
+        transition=config["markov"]["transition"],
+        arm=config["model"]["parameters"],
     output:
         gains="results/gains/markov/uarm2.parquet",
     params:

@@ -1,0 +1,482 @@
+"""The Snakemake workflow: bad configuration, failing rules, interruption, reruns, determinism.
+
+Every test works on a temporary copy of the repository's workflow files (Snakefile,
+workflow/, config/, data/, docs/, README.md); the rules call the installed package
+(``python -m replicate``), whose data folder is pointed at the copy with
+``REPLICATE_DATA``. One complete clean run (session fixture ``clean_run``) is shared by
+the rerun, failure and interruption tests; a second one (``second_clean_run``) checks
+that two clean runs give the same results.
+
+The fast tests (``snakemake -n`` with a bad configuration, ``--lint``) need no run; the
+others are marked ``slow`` (the complete workflow takes about two minutes on 2 cores).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from replicate import io
+
+ROOT = Path(__file__).resolve().parents[1]
+COPIED = ("Snakefile", "workflow", "config", "data", "docs", "profiles", "README.md")
+RUN_TIMEOUT = 900  # s, one complete run (about 2 min expected)
+
+
+# --- helpers -----------------------------------------------------------------------------
+def copy_repo(dst: Path) -> Path:
+    """Copy the workflow's files (not results, logs, figures or .snakemake) to ``dst``."""
+    dst.mkdir(parents=True, exist_ok=True)
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".snakemake")
+    for name in COPIED:
+        src = ROOT / name
+        if src.is_dir():
+            shutil.copytree(src, dst / name, ignore=ignore)
+        elif src.is_file():
+            shutil.copy2(src, dst / name)
+    (dst / "figures").mkdir(exist_ok=True)
+    return dst
+
+
+def env_for(repo: Path) -> dict:
+    env = dict(os.environ)
+    env["REPLICATE_DATA"] = str(repo / "data")
+    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
+    env.pop("SNAKEMAKE_PROFILE", None)
+    return env
+
+
+def smk(repo: Path, *args, timeout: float = RUN_TIMEOUT) -> subprocess.CompletedProcess:
+    """Run ``python -m snakemake ARGS`` in ``repo``; stdout and stderr merged in .out."""
+    proc = subprocess.run([sys.executable, "-m", "snakemake", *map(str, args)], cwd=repo,
+                          env=env_for(repo), capture_output=True, text=True, timeout=timeout)
+    proc.out = proc.stdout + proc.stderr
+    return proc
+
+
+def override(tmp_path: Path, cfg: dict, name: str = "override.yaml") -> Path:
+    """A config file merged over config/config.yaml by ``--configfile``."""
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(cfg))
+    return path
+
+
+JOB = re.compile(r"^(?:local)?rule (\w+):\n((?:    .*\n)*)", re.M)
+
+
+def planned_jobs(out: str) -> list[tuple[str, tuple[str, ...]]]:
+    """(rule, outputs) of each job of a ``snakemake -n`` listing."""
+    jobs = []
+    for m in JOB.finditer(out):
+        outputs: tuple[str, ...] = ()
+        for line in m.group(2).splitlines():
+            if line.strip().startswith("output:"):
+                outputs = tuple(s.strip() for s in line.split(":", 1)[1].split(","))
+        jobs.append((m.group(1), outputs))
+    return jobs
+
+
+def planned_outputs(out: str) -> set[str]:
+    return {f for _, outs in planned_jobs(out) for f in outs}
+
+
+def dry_run(repo: Path, *args) -> subprocess.CompletedProcess:
+    proc = smk(repo, "-n", "--cores", "2", *args, timeout=300)
+    assert proc.returncode == 0, proc.out[-3000:]
+    return proc
+
+
+def result_files(repo: Path) -> set[str]:
+    return {str(p.relative_to(repo)) for d in ("results", "figures") if (repo / d).is_dir()
+            for p in (repo / d).rglob("*") if p.is_file()}
+
+
+def leftover_temp_files(repo: Path) -> list[str]:
+    """Temporary files of replicate.io.atomic_write (``.<name>.<random>.tmp``)."""
+    return sorted(str(p.relative_to(repo)) for d in ("results", "figures")
+                  if (repo / d).is_dir() for p in (repo / d).rglob(".*.tmp"))
+
+
+def _close(a, b, what: str, atol: float = 1e-12) -> None:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape, f"{what}: shapes {a.shape} != {b.shape}"
+    bad = np.abs(a - b) > atol * np.maximum(1.0, np.abs(a))
+    assert not bad.any(), f"{what}: {int(bad.sum())} entries differ by more than {atol}"
+
+
+def assert_same_results(a: Path, b: Path) -> None:
+    """Same files; byte-identical CSV tables; gains and trajectories within 1e-12."""
+    files = result_files(a)
+    assert files == result_files(b)
+    for rel in sorted(files):
+        if rel.endswith(".csv"):
+            assert (a / rel).read_bytes() == (b / rel).read_bytes(), f"{rel} differs"
+        elif rel.startswith("results/gains/"):
+            ga, _ = io.read_gains(a / rel)
+            gb, _ = io.read_gains(b / rel)
+            assert sorted(ga) == sorted(gb), rel
+            for name in ga:
+                _close(ga[name], gb[name], f"{rel}:{name}")
+        elif rel.startswith("results/trajectories/"):
+            fa, ma = io.read_trajectory(a / rel)
+            fb, mb = io.read_trajectory(b / rel)
+            assert list(fa.columns) == list(fb.columns), rel
+            assert len(fa) == len(fb), rel
+            for col in fa.columns:
+                if fa[col].dtype.kind in "fiub":
+                    _close(fa[col], fb[col], f"{rel}:{col}")
+                else:
+                    assert fa[col].tolist() == fb[col].tolist(), f"{rel}:{col}"
+            assert ma["events"] == mb["events"], rel
+
+
+def final_outputs(repo: Path) -> list[str]:
+    """``rule all``'s inputs, from the workflow's own listing of a forced dry run."""
+    proc = dry_run(repo, "--forceall")
+    m = re.search(r"^(?:local)?rule all:\n    input: (.*)$", proc.out, re.M)
+    assert m, proc.out[-2000:]
+    return [s.strip() for s in m.group(1).split(",")]
+
+
+# --- fixtures ----------------------------------------------------------------------------
+@pytest.fixture(scope="session")
+def fresh_copy(tmp_path_factory) -> Path:
+    """A copy with no results (for dry runs only; tests must not run jobs in it)."""
+    return copy_repo(tmp_path_factory.mktemp("fresh") / "repo")
+
+
+def _complete_run(tmp_path_factory, label: str) -> Path:
+    repo = copy_repo(tmp_path_factory.mktemp(label) / "repo")
+    t0 = time.perf_counter()
+    proc = smk(repo, "--cores", "2")
+    assert proc.returncode == 0, proc.out[-5000:]
+    (repo / "run_time_s").write_text(f"{time.perf_counter() - t0:.1f}\n")
+    return repo
+
+
+@pytest.fixture(scope="session")
+def clean_run(tmp_path_factory) -> Path:
+    """One complete clean run of ``snakemake --cores 2`` (shared; do not modify it)."""
+    return _complete_run(tmp_path_factory, "clean_run")
+
+
+@pytest.fixture(scope="session")
+def second_clean_run(tmp_path_factory) -> Path:
+    return _complete_run(tmp_path_factory, "second_clean_run")
+
+
+@pytest.fixture()
+def done_copy(clean_run, tmp_path) -> Path:
+    """A private copy of the complete run (results, logs and .snakemake metadata)."""
+    dst = tmp_path / "repo"
+    shutil.copytree(clean_run, dst, symlinks=True)  # copy2 keeps the modification times
+    return dst
+
+
+# --- bad configuration stops the DAG before any job ---------------------------------------
+TABLE1 = (ROOT / "data" / "uarm2_parameters.csv").read_text()
+
+BAD_CONFIGS = {
+    # unknown configuration strings (schema)
+    "plant_kind": ({"plant": {"kind": "rubber"}}, None, ["'rubber' is not one of",
+                                                         "nominal", "plant"]),
+    "partition_string": ({"quasi_lpv": {"AAA": {"scheduling": ["q4_err", "q3_err"]}}}, None,
+                         ["'q4_err' is not one of", "scheduling"]),
+    # semantic rules (replicate.config.check_config)
+    "negative_inertia": ({"model": {"parameters": "data/bad_table1.csv"}},
+                         ("data/bad_table1.csv", TABLE1.replace("0.0153", "-0.0153")),
+                         ["config key 'model.parameters' = 'data/bad_table1.csv'",
+                          "I[1] = -0.0153: must be > 0"]),
+    "negative_mass": ({"model": {"parameters": "data/bad_table1.csv"}},
+                      ("data/bad_table1.csv", TABLE1.replace("0.625", "-0.625")),
+                      ["'model.parameters'", "m[3] = -0.625: must be > 0"]),
+    "non_stochastic_P": ({"markov": {"transition": "data/bad_P.csv"}},
+                         ("data/bad_P.csv", "0.5,0.5\n0.3,0.6\n"),
+                         ["config key 'markov.transition' row 2 = 0.9",
+                          "rule 'each row sums to 1'"]),
+    "R_not_below_gamma2": ({"game_theory": {"APA_l": {"R": 3.61}}}, None,
+                           ["config key 'game_theory.APA_l.R' = 3.61", "rule 'R < gamma^2 I'",
+                            "gamma = 1.9"]),
+    "inverted_box": ({"quasi_lpv": {"APA_u": {"box_deg": [[30.0, -30.0], [-30.0, 30.0]]}}},
+                     None, ["config key 'quasi_lpv.APA_u.box_deg[0]' = [30.0, -30.0]",
+                            "lower bound < upper bound"]),
+    "empty_box": ({"quasi_lpv": {"AAA": {"box_deg": []}}}, None,
+                  ["box_deg", "[]"]),
+    "degenerate_box": ({"quasi_lpv": {"APA_l": {"box_deg": [[-30.0, 30.0], [5.0, 5.0]]}}},
+                       None, ["'quasi_lpv.APA_l.box_deg[1]' = [5.0, 5.0]",
+                              "the box is empty or inverted"]),
+    "L_below_2": ({"quasi_lpv": {"APA_l": {"L": 1}}}, None,
+                  [("config key 'quasi_lpv.APA_l.L' = 1: rule 'L >= 2",  # check_config
+                    "1 is less than the minimum of 2\n"),  # or the schema
+                   ("'quasi_lpv.APA_l.L'", "On instance['quasi_lpv']['APA_l']['L']")]),
+    "Ts_not_dividing": ({"experiments": {"underactuated": {"t_end_s": 8.0025}}}, None,
+                        ["config key 'simulation.Ts' = 0.005",
+                         "divides experiments.underactuated.t_end_s = 8.0025"]),
+    "markov_Ts_not_dividing": ({"markov": {"Ts": 0.03}, "experiments": {"markov_fault":
+                                                                        {"Ts": 0.03}}}, None,
+                               ["'experiments.markov_fault.Ts' = 0.03",
+                                "the sampling period divides"]),
+    "missing_reference_dir": ({"compare": {"reference_dir": "data/no_such_reference"}}, None,
+                              ["data/no_such_reference/"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CONFIGS))
+def test_bad_config_fails_at_dag_build(fresh_copy, tmp_path, case):
+    """``snakemake -n`` stops before scheduling any job, naming key, value and rule."""
+    cfg, data_file, expected = BAD_CONFIGS[case]
+    if data_file:
+        (fresh_copy / data_file[0]).write_text(data_file[1])
+    proc = smk(fresh_copy, "-n", "--cores", "2", "--configfile", override(tmp_path, cfg),
+               timeout=300)
+    assert proc.returncode != 0, proc.out[-2000:]
+    for text in expected:  # a string, or a tuple of alternatives (schema or check_config)
+        alternatives = text if isinstance(text, tuple) else (text,)
+        assert any(a in proc.out for a in alternatives), \
+            f"{text!r} not in:\n{proc.out[-3000:]}"
+    assert "Job stats" not in proc.out  # no DAG was built, so nothing ran
+    assert not (fresh_copy / "results").exists() and not (fresh_copy / "logs").exists()
+
+
+def test_missing_reference_table_fails_at_dag_build(tmp_path):
+    repo = copy_repo(tmp_path / "repo")
+    (repo / "data" / "reference" / "claims.csv").unlink()
+    proc = smk(repo, "-n", "--cores", "2", timeout=300)
+    assert proc.returncode != 0
+    assert "MissingInputException" in proc.out and "data/reference/claims.csv" in proc.out
+
+
+def test_shipped_config_dry_run_lists_every_rule(fresh_copy):
+    """The control case of the tests above: the shipped configuration builds a DAG."""
+    proc = dry_run(fresh_copy)
+    rules = {r for r, _ in planned_jobs(proc.out)}
+    for rule in ("game_theory_gains", "quasi_lpv_gains", "markov_gains", "simulate",
+                 "figure", "table1", "table2", "table3", "table4", "compare", "all"):
+        assert rule in rules, sorted(rules)
+
+
+def test_lint_is_clean(fresh_copy):
+    """``snakemake --lint`` finds nothing (every rule has a log, named outputs and a
+    ``conda:`` environment, workflow/envs/replicate.yaml, used only with --use-conda)."""
+    proc = smk(fresh_copy, "--lint", timeout=300)
+    assert "Traceback" not in proc.out, proc.out[-3000:]
+    lints = re.findall(r"^Lints for (.+?)\):\n    \* (.+?):?$", proc.out, re.M)
+    assert lints == [], lints
+    assert proc.returncode == 0, proc.out[-2000:]
+
+
+# --- a complete run ---------------------------------------------------------------------------
+@pytest.mark.slow
+def test_clean_run_is_complete_and_leaves_no_temp_files(clean_run):
+    missing = [f for f in final_outputs(clean_run) if not (clean_run / f).is_file()]
+    assert missing == []
+    assert leftover_temp_files(clean_run) == []
+    for rel in sorted(result_files(clean_run)):
+        if rel.endswith(".parquet"):
+            reader = io.read_gains if "/gains/" in rel else io.read_trajectory
+            reader(clean_run / rel)  # every stored file is complete and readable
+
+
+@pytest.mark.slow
+def test_noop_rerun_schedules_nothing(clean_run):
+    proc = dry_run(clean_run)
+    assert planned_jobs(proc.out) == []
+    assert "Nothing to be done" in proc.out
+
+
+# --- incremental reruns (issue 6) ---------------------------------------------------------------
+def _figs(*numbers: int) -> set[str]:
+    return {f"figures/fig{n:02d}.{ext}" for n in numbers for ext in ("pdf", "png")}
+
+
+@pytest.mark.slow
+def test_figure_option_reruns_only_that_figure(clean_run, tmp_path):
+    proc = dry_run(clean_run, "--configfile",
+                   override(tmp_path, {"figures": {"fig10": {"title": "x"}}}))
+    jobs = planned_jobs(proc.out)
+    assert sorted(r for r, _ in jobs) == ["all", "figure"]
+    assert planned_outputs(proc.out) == _figs(10)
+    assert "Params have changed since last execution" in proc.out
+
+
+@pytest.mark.slow
+def test_figure_style_reruns_every_figure_and_nothing_else(clean_run, tmp_path):
+    proc = dry_run(clean_run, "--configfile",
+                   override(tmp_path, {"figures": {"style": {"dpi": 151}}}))
+    assert planned_outputs(proc.out) == _figs(*range(2, 22))
+
+
+@pytest.mark.slow
+def test_controller_weight_reruns_its_synthesis_and_downstream_only(clean_run, tmp_path):
+    """game_theory.AAA.Q2: the AAA design and everything that reads its gains."""
+    proc = dry_run(clean_run, "--configfile",
+                   override(tmp_path, {"game_theory": {"AAA": {"Q2": 2.5}}}))
+    expected = {
+        "results/gains/game_theory/AAA.parquet",
+        # experiments whose runs use the AAA phase with the game-theory controller
+        "results/trajectories/fully_actuated/game_theory.parquet",
+        "results/trajectories/fault_no_brakes/game_theory.parquet",
+        "results/trajectories/fault_brakes/game_theory.parquet",
+        "results/disturbance_ratio.csv",
+        *_figs(4, 5, 12, 13, 16, 17),
+        "results/tables/table2.csv", "results/tables/table2.md",
+        "results/tables/table4.csv", "results/tables/table4.md",
+        "results/comparison.md", "results/comparison_headline.md",
+    }
+    got = planned_outputs(proc.out)
+    assert got == expected, (sorted(got - expected), sorted(expected - got))
+    reasons = re.findall(r"rule game_theory_gains:\n(?:    .*\n)*?    reason: (.*)", proc.out)
+    assert len(reasons) == 1 and reasons[0].startswith("Params have changed since last execution")
+    assert '"Q2": 2.0' in reasons[0] and '"Q2": 2.5' in reasons[0]
+
+
+@pytest.mark.slow
+def test_markov_setting_reruns_markov_chain_only(clean_run, tmp_path):
+    proc = dry_run(clean_run, "--configfile",
+                   override(tmp_path, {"markov": {"gamma_bisection_tol": 0.02}}))
+    expected = {"results/gains/markov/uarm2.parquet",
+                "results/trajectories/markov_fault/markovian.parquet",
+                *_figs(18, 19, 20, 21),
+                "results/tables/table3.csv", "results/tables/table3.md",
+                "results/tables/table4.csv", "results/tables/table4.md",
+                "results/comparison.md", "results/comparison_headline.md"}
+    got = planned_outputs(proc.out)
+    assert got == expected, (sorted(got - expected), sorted(expected - got))
+
+
+@pytest.mark.slow
+def test_changed_table_one_data_reruns_everything_that_uses_the_model(done_copy):
+    """Table I (data/uarm2_parameters.csv) feeds the plant, every controller model and
+    every simulation; only the game-theory gains (closed form in the weights) do not
+    depend on it."""
+    path = done_copy / "data" / "uarm2_parameters.csv"
+    path.write_text(path.read_text().replace("0.28", "0.29"))  # F_1
+    got = planned_outputs(dry_run(done_copy).out)
+    everything = set(final_outputs(done_copy)) | {
+        str(p.relative_to(done_copy)) for p in (done_copy / "results").rglob("*.parquet")}
+    everything |= {"results/comparison_headline.md"} if (
+        done_copy / "results/comparison_headline.md").exists() else set()
+    expected = {f for f in everything if not f.startswith("results/gains/game_theory/")}
+    assert got == expected, ("not rerun although they use the model: "
+                             f"{sorted(expected - got)}; rerun needlessly: "
+                             f"{sorted(got - expected)}")
+
+
+# --- determinism --------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_two_clean_runs_give_identical_results(clean_run, second_clean_run):
+    assert_same_results(clean_run, second_clean_run)
+
+
+# --- failing rules ----------------------------------------------------------------------------
+@pytest.mark.slow
+def test_failing_synthesis_leaves_no_output_and_keep_going_finishes_the_rest(done_copy,
+                                                                             tmp_path):
+    """A Riccati iteration cap of 1 fails markov_gains; the game-theory branch still runs.
+
+    Setting: the complete run, with one game-theory gains file deleted (so independent
+    work is pending) and markov.riccati_max_iter = 1.
+    """
+    (done_copy / "results/gains/game_theory/APA_l.parquet").unlink()
+    cfg = override(tmp_path, {"markov": {"riccati_max_iter": 1}})
+    proc = smk(done_copy, "--cores", "2", "--keep-going", "--configfile", cfg)
+    assert proc.returncode != 0
+    log = (done_copy / "logs/markov_gains.log").read_text()
+    assert "error: Markov H-infinity synthesis: status 'max_iter' after 1 iterations at " \
+           "gamma = gamma_max = 1000" in log, log
+    assert "'max_iter': 1" in log  # the settings
+    assert not (done_copy / "results/gains/markov/uarm2.parquet").exists()
+    assert leftover_temp_files(done_copy) == []
+    # the independent branch was completed ...
+    assert (done_copy / "results/gains/game_theory/APA_l.parquet").is_file()
+    # ... and only the jobs that need the Markov gains are left
+    left = planned_outputs(dry_run(done_copy, "--configfile", cfg).out)
+    assert left == {"results/gains/markov/uarm2.parquet",
+                    "results/trajectories/markov_fault/markovian.parquet",
+                    *_figs(18, 19, 20, 21),
+                    "results/tables/table3.csv", "results/tables/table3.md",
+                    "results/tables/table4.csv", "results/tables/table4.md",
+                    "results/comparison.md", "results/comparison_headline.md"}
+
+
+@pytest.mark.slow
+def test_malformed_reference_table_fails_compare_only(done_copy):
+    """A broken data/reference table is an input of compare: the rule fails, no report."""
+    import csv
+
+    table = done_copy / "data/reference/table4_energy.csv"
+    with open(table, newline="") as fh:
+        rows = list(csv.reader(fh))
+    rows[1][rows[0].index("energy_Nms")] = "lots"
+    with open(table, "w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+    proc = smk(done_copy, "--cores", "2", "--keep-going")
+    assert proc.returncode != 0
+    failed = set(re.findall(r"Error in rule (\w+):", proc.out))
+    assert failed and failed <= {"table4", "compare"}, failed
+    for rule in failed:
+        log = {"table4": "logs/table4/table4.log", "compare": "logs/compare/compare.log"}[rule]
+        text = (done_copy / log).read_text()
+        assert "error: " in text and "table4_energy.csv" in text and "'lots'" in text, text
+    for rule in failed:
+        out = {"table4": "results/tables/table4.csv", "compare": "results/comparison.md"}[rule]
+        assert not (done_copy / out).exists()
+    assert leftover_temp_files(done_copy) == []
+
+
+# --- interruption -------------------------------------------------------------------------------
+def _incomplete_markers(repo: Path) -> list[Path]:
+    d = repo / ".snakemake" / "incomplete"
+    return list(d.iterdir()) if d.is_dir() else []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_interrupted_run_resumes_with_plain_rerun(clean_run, tmp_path, sig):
+    """Kill snakemake (and its jobs) mid-run; a plain ``snakemake --cores 2`` completes."""
+    repo = copy_repo(tmp_path / "repo")
+    proc = subprocess.Popen([sys.executable, "-m", "snakemake", "--cores", "2"], cwd=repo,
+                            env=env_for(repo), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + RUN_TIMEOUT
+        while time.monotonic() < deadline and proc.poll() is None:
+            done = [p for p in (repo / "results").rglob("*.parquet")] if (
+                repo / "results").is_dir() else []
+            if len(done) >= 3 and _incomplete_markers(repo):
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, "the run finished before it could be interrupted"
+        os.killpg(proc.pid, sig)
+        try:
+            out, _ = proc.communicate(timeout=120)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"snakemake did not exit within 120 s after {sig.name}")
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode != 0, out[-2000:]
+    # what is there is complete (atomic writes), the killed jobs' outputs are gone
+    for p in (repo / "results").rglob("*.parquet"):
+        (io.read_gains if "/gains/" in str(p) else io.read_trajectory)(p)
+    assert leftover_temp_files(repo) == []
+    # the Quick start command, with no --rerun-incomplete on the command line
+    rerun = smk(repo, "--cores", "2")
+    assert "IncompleteFilesException" not in rerun.out, (
+        "a plain `snakemake --cores 2` refuses to resume after the interruption; the "
+        "workflow needs `rerun-incomplete: true` in profiles/default/config.yaml\n"
+        + rerun.out[-1500:])
+    assert rerun.returncode == 0, rerun.out[-5000:]
+    assert_same_results(clean_run, repo)
+    assert planned_jobs(dry_run(repo).out) == []
