@@ -92,7 +92,7 @@ game_theory:
   APA_u: {Q1: 1.0, Q2: 4.0, Q12: 0.0, R: 3.5, gamma: 1.9}
   APA_l: {Q1: 1.0, Q2: 4.0, Q12: 0.0, R: 3.5, gamma: 1.9}
 
-# Quasi-LPV H-infinity designs (Section IV, VI-A, VI-B); docs/assumptions.d/quasi_lpv.md and
+# Quasi-LPV H-infinity designs (Section IV, VI-A, VI-B); docs/assumptions.md (A-QLPV) and
 # docs/quasi_lpv_gamma.md. Rates: deg/s for positions, deg/s^2 for the velocity parameter
 # of APA_l (the key keeps the _deg_s suffix). APA_l's basis is printed with a duplicate;
 # the duplicate is dropped as linearly dependent (A-QLPV-5).

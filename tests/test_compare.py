@@ -458,7 +458,7 @@ def _run_cli(tmp_path, paths, **kw):
     argv = ["--params", json.dumps({"reference_dir": str(REF), "rel_tol": 0.1}),
             "--tables", *paths["tables"], "--trajectories", *paths["trajectories"],
             "--gains", *paths["gains"], "--errata", str(ROOT / "data" / "errata.csv"),
-            "--assumptions", str(ROOT / "docs" / "assumptions.d"),
+            "--assumptions", str(ROOT / "docs" / "assumptions.md"),
             "--out", str(out), "--headline", str(head)]
     if kw.get("reference_files"):  # as the rule calls it: the folder of the listed files
         argv += ["--reference", *(str(REF / n) for n in REFERENCE_FILES)]
@@ -500,8 +500,8 @@ def test_report_verdicts_follow_the_numbers(tmp_path):
     assert "| match |" in rows["T1-m_kg-1"]
     assert "| differs |" in rows["G-VI-A-quasi_lpv"]       # 1.0 vs 1.2: 17 %
     # a difference carries its explanation and the register link of its topic
-    assert "finite-gain" in rows["G-VI-A-quasi_lpv"]
-    assert "A-LPV-*" in rows["G-VI-A-quasi_lpv"]
+    assert "implementable controller" in rows["G-VI-A-quasi_lpv"]
+    assert "A-QLPV-6" in rows["G-VI-A-quasi_lpv"]
     # the synthetic game-theory run lags: it settles later (claim C-VIA-1 supported)
     assert "| supported |" in rows["C-VIA-1"]
     assert "| supported |" in rows["C-VIB-4"]

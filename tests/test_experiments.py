@@ -95,3 +95,41 @@ def test_invalid_combination_is_rejected(gt_gains, config):
         experiments.run_experiment("markov_fault", "game_theory", config, gt_gains)
     with pytest.raises(ValueError, match="experiment = 'nope'"):
         experiments.build_simulation("nope", config, lambda p: None)
+
+
+@pytest.fixture(scope="module")
+def markov_run(tmp_path_factory):
+    """Section VII-C with the Markovian gains synthesized from the shipped configuration."""
+    import json
+
+    import yaml
+
+    from replicate.controllers import markov
+    from tests.conftest import ROOT
+
+    cfg = yaml.safe_load(open(ROOT / "config" / "config.yaml"))
+    out = tmp_path_factory.mktemp("markov") / "uarm2.parquet"
+    assert markov.cli(["--params", json.dumps(cfg["markov"]), "--transition",
+                       str(ROOT / cfg["markov"]["transition"]), "--out", str(out)]) == 0
+    return experiments.run_experiment("markov_fault", "markovian", cfg, {"markov": str(out)})
+
+
+def test_markov_fault_outcome_is_pinned(markov_run):
+    """The outcome the comparison reports for VII-C (claim C-VIIC-1): after the fault of
+    joint 2 at 4.0 s the arm stays stable and ends within 2 deg of the set point; joint 2
+    gets no torque after the fault and the chain jumps from mode i to i + 8 at the fault."""
+    f, meta = markov_run
+    assert [e["phase"] for e in meta["events"]][:2] == ["AAA", "APA_u"]
+    assert meta["events"][1]["t"] == pytest.approx(4.0)
+    assert np.all(f.loc[f.t >= 4.0, "tau2"] == 0.0)
+    q_end = np.degrees(f[["q1", "q2", "q3"]].iloc[-1].to_numpy(float))
+    assert np.abs(q_end - 20.0).max() < 2.0
+    # stable: no excursion beyond 5 deg of the set point after the fault, velocities die out
+    after = f[f.t >= 4.0]
+    assert np.abs(np.degrees(after[["q1", "q2", "q3"]].to_numpy(float)) - 20).max() < 5.0
+    assert np.abs(f[["dq1", "dq2", "dq3"]].iloc[-1].to_numpy(float)).max() < np.radians(0.5)
+    modes = f["mode"].to_numpy()
+    k = int(np.searchsorted(f.t.to_numpy(), 4.0 - 1e-9))
+    assert modes[0] == 1
+    assert modes[k] == modes[k - 1] + 8
+    assert modes.max() > 16  # the APA_l set is reached after joint 2 is locked

@@ -227,7 +227,8 @@ BAD_CONFIGS = {
                                ["'experiments.markov_fault.Ts' = 0.03",
                                 "the sampling period divides"]),
     "missing_reference_dir": ({"compare": {"reference_dir": "data/no_such_reference"}}, None,
-                              ["data/no_such_reference/"]),
+                              ["'compare.reference_dir' = 'data/no_such_reference'",
+                               "an existing folder"]),
 }
 
 
@@ -253,7 +254,9 @@ def test_missing_reference_table_fails_at_dag_build(tmp_path):
     (repo / "data" / "reference" / "claims.csv").unlink()
     proc = smk(repo, "-n", "--cores", "2", timeout=300)
     assert proc.returncode != 0
-    assert "MissingInputException" in proc.out and "data/reference/claims.csv" in proc.out
+    # replicate.config.check_config looks at the reference folder before the DAG is built
+    assert "'compare.reference_dir'" in proc.out and "claims.csv" in proc.out
+    assert "reference table missing" in proc.out
 
 
 def test_shipped_config_dry_run_lists_every_rule(fresh_copy):

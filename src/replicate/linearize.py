@@ -19,7 +19,7 @@ only the viscous friction does (``Fbar_c = F_ac - M_ar M_ur^-1 F_uc``).
 The linearized model describes the controlled joints only ("M_cc in terms of controlled
 positions", Section V-A): the remaining joints ``q_r`` are frozen at ``q0`` and their
 velocity is taken as zero, so their friction coupling (for APA_u the ``F_1 dq_1`` term of
-the active joint 1) is dropped. See docs/assumptions.d/markov.md (A-MJ-4).
+the active joint 1) is dropped. See docs/assumptions.md (A-MJ-4).
 
 Examples
 --------

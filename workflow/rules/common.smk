@@ -11,8 +11,10 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 # The arm parameters of config model.parameters (Table I) are the nominal model of every job
 # (replicate.model.nominal_parameters reads REPLICATE_PARAMETERS).
-os.environ["REPLICATE_PARAMETERS"] = os.path.abspath(
-    os.path.join(workflow.basedir, config["model"]["parameters"])
+os.environ.update(
+    REPLICATE_PARAMETERS=os.path.abspath(
+        os.path.join(workflow.basedir, config["model"]["parameters"])
+    )
 )
 
 # Semantic checks of every configuration value before any rule runs (the schema was

@@ -1,8 +1,6 @@
 # The comparison report (replicate.compare): every reference number of the paper against
 # its reproduction, every claim against its metric, the errata and what is not
 # reproduced. `snakemake --cores 2 compare` builds it (with everything upstream).
-import glob
-import os
 
 COMPARE_REFERENCE = config["compare"]["reference_dir"]
 COMPARE_REFERENCE_FILES = [
@@ -27,10 +25,8 @@ COMPARE_RUNS = [
     ("fault_brakes", "quasi_lpv"),
     ("markov_fault", "markovian"),
 ]
-# The assumptions register: the merged docs/assumptions.md if present, plus every fragment.
-COMPARE_ASSUMPTIONS = [
-    p for p in ["docs/assumptions.md"] if os.path.exists(p)
-] + sorted(glob.glob("docs/assumptions.d/*.md"))
+# The assumptions register.
+COMPARE_ASSUMPTIONS = ["docs/assumptions.md"]
 
 
 rule compare:

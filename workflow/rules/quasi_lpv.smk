@@ -5,6 +5,8 @@
 
 
 rule quasi_lpv_gains:
+    input:
+        arm=config["model"]["parameters"],
     output:
         gains="results/gains/quasi_lpv/{phase}.parquet",
     params:
@@ -20,6 +22,8 @@ rule quasi_lpv_gains:
         "logs/quasi_lpv_gains/{phase}.log",
     wildcard_constraints:
         phase="AAA|APA_u|APA_l",
+    conda:
+        "../envs/replicate.yaml"
     shell:
         "python -m replicate synth-quasi-lpv --phase {wildcards.phase} "
         "--params {params.cfg:q} --out {output.gains:q} > {log} 2>&1"

@@ -1,0 +1,638 @@
+"""Quasi-LPV nonlinear H-infinity control of the UArm II (Sections II-IV, VI-A/VI-B).
+
+The tracking-error dynamics (4) (fully actuated) and (7) (underactuated) are written as
+the quasi-LPV model (11) with ``B1 = B2 = [I; 0]``, ``C1 = I``, ``C2 = 0`` and
+``A(rho) = [[-M^-1 C, 0], [I, 0]]`` (``Mbar, Cbar`` of eq. (5)-(7) for APA phases). The
+state feedback of Theorem IV.1 is ``u = -(B2' X^-1(rho) + C2) x`` (eq. (13), whose printed
+``B2`` lacks the transpose); :mod:`replicate.controllers.lmi` solves LMI (12) on a grid with
+the X-N iteration.
+
+Interpretations (docs/assumptions.md, A-QLPV-*):
+
+* rho is a vector of tracking errors (``q2_err = q2 - q2^d`` ...) in rad / rad/s; at design
+  time ``M`` and ``C`` are evaluated at ``q = design_q + rho`` for scheduled positions
+  (A-QLPV-2) and at ``dq`` with scheduled velocities equal to rho and the others zero
+  (``velocity.mode = zero``, the paper's LMI count) or at the vertices of a velocity box
+  (``velocity.mode = vertices``) (A-QLPV-3);
+* ``N(rho) = sum g_i(rho) N_i r(rho)`` with ``r`` built from the scheduled states only
+  (A-QLPV-4); duplicate basis functions are dropped (A-QLPV-5);
+* the literal problem has infimum gamma = 1, reached only with unbounded gain; the stored
+  controller satisfies the gain bound ``||K(rho)|| <= k_max`` through
+  ``X(rho) >= I / k_max`` (A-QLPV-6, docs/quasi_lpv_gamma.md).
+
+Examples
+--------
+>>> spec = parse_params("AAA", {"scheduling": ["q2_err", "q3_err"],
+...     "box_deg": [[-30, 30], [-30, 30]], "rate_deg_s": [50, 50],
+...     "basis": ["one", "cos_rho1", "cos_rho2"], "L": 5, "xn_iterations": 2})
+>>> model, _ = build_model(spec)
+>>> model.n, model.m, model.frozen_A(np.zeros((1, 2))).shape
+(6, 2, (1, 1, 6, 6))
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import re
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from replicate import model as arm
+from replicate.controllers import lmi
+from replicate.controllers.base import SynthesisError
+from replicate.partition import PHASES, Partition, reduced_dynamics
+
+__all__ = [
+    "DesignSpec",
+    "parse_params",
+    "build_model",
+    "QuasiLPVDesign",
+    "synthesize",
+    "gains_entries",
+    "QuasiLPVController",
+    "controller_from_gains",
+    "cli",
+]
+
+DEG = math.pi / 180.0
+_SCHED_RE = re.compile(r"^(d?)q([1-9])_err$")
+_KNOWN_KEYS = {
+    "scheduling", "box_deg", "rate_deg_s", "basis", "n_basis", "L", "xn_iterations",
+    "velocity", "design_q_deg", "k_max", "infimum_k_max", "backoff", "lmi_margin",
+    "xn_rtol", "certificate", "Ts_s", "solver_options", "solver", "seed",
+}
+SOLVERS = ("CLARABEL", "SCS")
+DEFAULT_SOLVER_OPTIONS = {
+    # Clarabel defaults (1e-8) stall a digit or two short on these LMIs ("AlmostSolved")
+    "CLARABEL": {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6, "tol_feas": 1e-7,
+                 "max_iter": 200},
+    "SCS": {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 200000},
+}
+
+
+# --------------------------------------------------------------------------- config
+@dataclass(frozen=True)
+class DesignSpec:
+    """Validated design parameters of one phase (SI units inside).
+
+    Built by :func:`parse_params` from the ``quasi_lpv.<phase>`` config slice.
+    """
+
+    phase: str
+    scheduling: tuple[str, ...]
+    sched: tuple[tuple[str, int], ...]  # ("q"|"dq", 0-based joint)
+    box: np.ndarray  # (m, 2) rad or rad/s
+    rate: np.ndarray  # (m,) symmetric bound on |rho_dot|
+    basis: tuple[str, ...]
+    n_basis: tuple[str, ...]
+    dropped: tuple[str, ...]
+    n_dropped: tuple[str, ...]
+    L: int
+    xn_iterations: int
+    velocity_mode: str
+    velocity_bound: np.ndarray  # (3,) rad/s
+    design_q: np.ndarray  # (3,) rad
+    k_max: float | None
+    infimum_k_max: float
+    backoff: float
+    lmi_margin: float
+    xn_rtol: float
+    refine: int
+    random_points: int
+    Ts: float
+    solver: str
+    solver_options: dict
+    seed: int
+    raw: dict = field(default_factory=dict)
+
+    @property
+    def m(self) -> int:
+        return len(self.scheduling)
+
+    @property
+    def x_min(self) -> float:
+        """Lower bound of X(rho): ``1 / k_max`` (or ``1 / infimum_k_max`` without a bound)."""
+        return 1.0 / (self.k_max if self.k_max is not None else self.infimum_k_max)
+
+
+def _num(key, value, *, positive=False, nonneg=False, integer=False, lo=None):
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be a number")
+    if integer and int(value) != value:
+        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be an integer")
+    if not math.isfinite(value):
+        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be finite")
+    if positive and not value > 0:
+        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be > 0")
+    if nonneg and value < 0:
+        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be >= 0")
+    if lo is not None and value < lo:
+        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be >= {lo}")
+    return int(value) if integer else float(value)
+
+
+def parse_params(phase: str, params: dict) -> DesignSpec:
+    """Check the ``quasi_lpv.<phase>`` slice (plus ``solver``, ``seed``) semantically.
+
+    Raises
+    ------
+    ValueError
+        Naming the key, the value and the rule it breaks.
+    """
+    if phase not in PHASES:
+        raise ValueError(f"phase = {phase!r}: expected one of {', '.join(PHASES)}")
+    if not isinstance(params, dict):
+        raise ValueError(f"quasi_lpv.{phase} = {params!r}: must be a mapping")
+    unknown = sorted(set(params) - _KNOWN_KEYS)
+    if unknown:
+        raise ValueError(f"quasi_lpv.{phase}: unknown keys {unknown}; known: "
+                         f"{sorted(_KNOWN_KEYS)}")
+    for key in ("scheduling", "box_deg", "rate_deg_s", "basis", "L", "xn_iterations"):
+        if key not in params:
+            raise ValueError(f"quasi_lpv.{phase}.{key}: missing")
+    part = PHASES[phase]
+    sched_names = list(params["scheduling"])
+    if not sched_names:
+        raise ValueError(f"quasi_lpv.{phase}.scheduling = []: at least one parameter")
+    sched = []
+    for name in sched_names:
+        mt = _SCHED_RE.match(str(name))
+        if mt is None or not 1 <= int(mt.group(2)) <= 3:
+            raise ValueError(f"quasi_lpv.{phase}.scheduling entry {name!r}: expected "
+                             "q<j>_err or dq<j>_err with j in 1..3")
+        joint = int(mt.group(2)) - 1
+        if joint not in part.controlled:
+            raise ValueError(
+                f"quasi_lpv.{phase}.scheduling entry {name!r}: joint {joint + 1} is not a "
+                f"controlled joint of {part.label}; rho must be part of the state x_c (6)"
+            )
+        sched.append(("dq" if mt.group(1) else "q", joint))
+    if len(set(sched_names)) != len(sched_names):
+        raise ValueError(f"quasi_lpv.{phase}.scheduling = {sched_names}: a parameter repeats")
+    m = len(sched)
+    box = np.asarray(params["box_deg"], dtype=float)
+    if box.shape != (m, 2):
+        raise ValueError(f"quasi_lpv.{phase}.box_deg = {params['box_deg']!r}: needs {m} "
+                         "[lower, upper] pairs (one per scheduling parameter)")
+    if not np.all(np.isfinite(box)) or not np.all(box[:, 0] < box[:, 1]):
+        raise ValueError(f"quasi_lpv.{phase}.box_deg = {box.tolist()}: lower < upper, finite")
+    for (kind, _), (lo, hi), name in zip(sched, box, sched_names, strict=True):
+        if kind == "q" and (lo <= -180 or hi >= 180):
+            raise ValueError(f"quasi_lpv.{phase}.box_deg for {name} = {[lo, hi]}: a position "
+                             "error box must lie inside (-180, 180) deg")
+    rate = np.asarray(params["rate_deg_s"], dtype=float)
+    if rate.shape != (m,) or not np.all(np.isfinite(rate)) or not np.all(rate > 0):
+        raise ValueError(f"quasi_lpv.{phase}.rate_deg_s = {params['rate_deg_s']!r}: needs {m} "
+                         "positive bounds on |rho_dot|")
+    basis_b, dropped = lmi.Basis.from_names(list(params["basis"]), m)
+    n_names = params.get("n_basis", params["basis"])
+    nbasis_b, dropped_n = lmi.Basis.from_names(list(n_names), m)
+    L = _num(f"{phase}.L", params["L"], integer=True, lo=2)
+    xn = _num(f"{phase}.xn_iterations", params["xn_iterations"], integer=True, lo=0)
+    vel = dict(params.get("velocity", {}) or {})
+    unknown_v = sorted(set(vel) - {"mode", "bound_deg_s"})
+    if unknown_v:
+        raise ValueError(f"quasi_lpv.{phase}.velocity: unknown keys {unknown_v}")
+    mode = vel.get("mode", "zero")
+    if mode not in ("zero", "vertices"):
+        raise ValueError(f"quasi_lpv.{phase}.velocity.mode = {mode!r}: 'zero' or 'vertices'")
+    vb = np.asarray(vel.get("bound_deg_s", [50.0, 50.0, 50.0]), dtype=float)
+    if vb.shape != (3,) or not np.all(np.isfinite(vb)) or np.any(vb < 0):
+        raise ValueError(f"quasi_lpv.{phase}.velocity.bound_deg_s = {vb.tolist()}: three "
+                         "values >= 0")
+    dq_deg = np.asarray(params.get("design_q_deg", [0.0, 0.0, 0.0]), dtype=float)
+    if dq_deg.shape != (3,) or not np.all(np.isfinite(dq_deg)):
+        raise ValueError(f"quasi_lpv.{phase}.design_q_deg = {dq_deg.tolist()}: three numbers")
+    k_max = params.get("k_max", None)
+    if k_max is not None:
+        k_max = _num(f"{phase}.k_max", k_max, positive=True)
+    k_inf = _num(f"{phase}.infimum_k_max", params.get("infimum_k_max", 1.0e6), positive=True)
+    if k_max is not None and k_inf < k_max:
+        raise ValueError(f"quasi_lpv.{phase}.infimum_k_max = {k_inf}: must be >= k_max = "
+                         f"{k_max} (it approximates the unbounded-gain infimum)")
+    backoff = _num(f"{phase}.backoff", params.get("backoff", 0.01), nonneg=True)
+    margin = _num(f"{phase}.lmi_margin", params.get("lmi_margin", 1e-7), nonneg=True)
+    xn_rtol = _num(f"{phase}.xn_rtol", params.get("xn_rtol", 1e-4), nonneg=True)
+    cert = dict(params.get("certificate", {}) or {})
+    unknown_c = sorted(set(cert) - {"refine", "random_points"})
+    if unknown_c:
+        raise ValueError(f"quasi_lpv.{phase}.certificate: unknown keys {unknown_c}")
+    refine = _num(f"{phase}.certificate.refine", cert.get("refine", 4), integer=True, lo=1)
+    nrand = _num(f"{phase}.certificate.random_points", cert.get("random_points", 200),
+                 integer=True, lo=0)
+    Ts = _num(f"{phase}.Ts_s", params.get("Ts_s", 0.005), positive=True)
+    solver = params.get("solver", "CLARABEL")
+    if solver not in SOLVERS:
+        raise ValueError(f"quasi_lpv.solver = {solver!r}: expected one of {', '.join(SOLVERS)}")
+    opts_all = dict(params.get("solver_options", {}) or {})
+    bad = sorted(set(opts_all) - set(SOLVERS))
+    if bad:
+        raise ValueError(f"quasi_lpv.{phase}.solver_options: keys {bad}; expected solver names")
+    opts = {**DEFAULT_SOLVER_OPTIONS[solver], **dict(opts_all.get(solver, {}) or {})}
+    seed = _num("seed", params.get("seed", 20040601), integer=True, lo=0)
+    return DesignSpec(
+        phase=phase, scheduling=tuple(sched_names), sched=tuple(sched), box=box * DEG,
+        rate=rate * DEG, basis=basis_b.names, n_basis=nbasis_b.names,
+        dropped=tuple(dropped), n_dropped=tuple(dropped_n), L=L, xn_iterations=xn,
+        velocity_mode=mode,
+        velocity_bound=vb * DEG, design_q=dq_deg * DEG, k_max=k_max, infimum_k_max=k_inf,
+        backoff=backoff, lmi_margin=margin, xn_rtol=xn_rtol, refine=refine,
+        random_points=nrand, Ts=Ts, solver=solver, solver_options=opts, seed=seed,
+        raw=dict(params),
+    )
+
+
+# --------------------------------------------------------------------------- model
+def state_index(part: Partition, sched) -> tuple[int, ...]:
+    """Index in ``x_c = [dq~_c; q~_c]`` (6) of each scheduling parameter."""
+    pos = {j: i for i, j in enumerate(part.controlled)}
+    na = part.n_controlled
+    return tuple(pos[j] if kind == "dq" else na + pos[j] for kind, j in sched)
+
+
+def build_model(spec: DesignSpec, velocity_mode: str | None = None,
+                params: arm.ArmParameters | None = None) -> tuple[lmi.LPVModel, dict]:
+    """The quasi-LPV model (11) of ``spec.phase`` (eq. (4) or (7)) with frozen ``A(rho)``.
+
+    At design time ``q = design_q`` plus ``rho`` on the scheduled positions; ``dq`` equals
+    ``rho`` on scheduled velocities, zero on locked joints and, on the other joints, zero
+    (``zero``) or every vertex of ``+-velocity_bound`` (``vertices``).
+    """
+    mode = velocity_mode or spec.velocity_mode
+    part = PHASES[spec.phase]
+    na = part.n_controlled
+    n = 2 * na
+    sched_v = {j for kind, j in spec.sched if kind == "dq"}
+    free = [j for j in range(3) if j not in part.locked and j not in sched_v]
+    if mode == "vertices":
+        combos = list(itertools.product(*[(-spec.velocity_bound[j], spec.velocity_bound[j])
+                                          for j in free]))
+    else:
+        combos = [tuple(0.0 for _ in free)]
+    verts = np.zeros((len(combos), 3))
+    for v, combo in enumerate(combos):
+        verts[v, free] = combo
+    sched = spec.sched
+
+    def A_of(rho):
+        q = spec.design_q.copy()
+        dq0 = np.zeros(3)
+        for (kind, j), r in zip(sched, rho, strict=True):
+            if kind == "q":
+                q[j] += r
+            else:
+                dq0[j] = r
+        out = np.zeros((len(verts), n, n))
+        for v, dv in enumerate(verts):
+            rd = reduced_dynamics(part, q, dq0 + dv, params)
+            out[v, :na, :na] = -np.linalg.solve(rd.Mbar, rd.Cbar)  # eq. (4) / (7)
+            out[v, na:, :na] = np.eye(na)
+        return out
+
+    B = np.vstack([np.eye(na), np.zeros((na, na))])
+    model = lmi.LPVModel(
+        A_of=A_of, B1=B, B2=B, C1=np.eye(n), C2=np.zeros((na, n)), box=spec.box,
+        rate_lower=-spec.rate, rate_upper=spec.rate,
+        fbasis=lmi.Basis(spec.basis, spec.m), gbasis=lmi.Basis(spec.n_basis, spec.m),
+        sched_state=state_index(part, sched),
+    )
+    return model, {"velocity_mode": mode, "velocity_vertices_rad_s": verts.tolist()}
+
+
+def check_points(spec: DesignSpec) -> np.ndarray:
+    """Certificate points: a grid ``refine`` times finer than the design grid plus random
+    points drawn uniformly in the box with ``numpy.random.default_rng(seed)``."""
+    fine = lmi.grid_points(spec.box, spec.refine * (spec.L - 1) + 1)
+    rng = np.random.default_rng(spec.seed)
+    rand = spec.box[:, 0] + (spec.box[:, 1] - spec.box[:, 0]) * rng.random(
+        (spec.random_points, spec.m))
+    return np.vstack([fine, rand])
+
+
+def sampled_data_check(model: lmi.LPVModel, rho, Xc, Ts: float) -> dict:
+    """Implementability checks of the frozen loops ``A(rho) - B2 K(rho)`` at points ``rho``.
+
+    Returns the largest spectral radius of the ZOH-sampled loop ``Phi - Gamma K`` (``u``
+    held over ``Ts``; < 1 means the sampled frozen loop is stable), the largest real part and
+    the largest and smallest modulus ``|lambda|`` of the continuous closed-loop eigenvalues,
+    and
+    ``|lambda|_max Ts`` (the rule of thumb ``<= 0.1`` keeps the sampled loop close to the
+    continuous-time design that the L2-gain certificate is about).
+    """
+    from scipy.linalg import expm
+
+    pts = model.at(rho)
+    X, _ = lmi.x_of(pts, Xc)
+    K = model.gain(X)  # (K, s, n)
+    n, s = model.n, model.s
+    A = pts.Ahat + (model.B2 @ model.C2)[None, None]
+    V = A.shape[1]
+    aug = np.zeros((*A.shape[:2], n + s, n + s))
+    aug[..., :n, :n] = A
+    aug[..., :n, n:] = model.B2
+    E = expm(aug.reshape(-1, n + s, n + s) * Ts).reshape(aug.shape)
+    Phi, Gam = E[..., :n, :n], E[..., :n, n:]
+    Kb = np.repeat(K[:, None], V, axis=1)
+    rad = float(np.abs(np.linalg.eigvals(Phi - Gam @ Kb)).max())
+    lam = np.linalg.eigvals(A - model.B2 @ Kb)
+    return {"Ts_s": Ts, "max_spectral_radius": rad, "stable": bool(rad < 1.0),
+            "continuous_max_real_part": float(lam.real.max()),
+            "max_pole_modulus": float(np.abs(lam).max()),
+            "min_pole_modulus": float(np.abs(lam).min()),
+            "max_pole_modulus_times_Ts": float(np.abs(lam).max() * Ts)}
+
+
+# --------------------------------------------------------------------------- synthesis
+@dataclass
+class QuasiLPVDesign:
+    """A synthesised quasi-LPV controller of one phase with its checks and metadata."""
+
+    spec: DesignSpec
+    model: lmi.LPVModel
+    result: lmi.XNResult
+    gamma_infimum: float
+    rho_grid: np.ndarray
+    A_grid: np.ndarray
+    K_grid: np.ndarray
+    certificate: lmi.Certificate
+    certificate_velocity: lmi.Certificate | None
+    sampled: dict
+    timings: dict
+    metadata: dict
+
+
+def synthesize(phase: str, params: dict, *, with_infimum: bool = True) -> QuasiLPVDesign:
+    """Run the design of ``phase`` from its config slice; see module docstring.
+
+    Raises
+    ------
+    ValueError
+        Bad parameters.
+    SynthesisError
+        A solve ended infeasible, inaccurate or failed.
+    """
+    t0 = time.perf_counter()
+    spec = parse_params(phase, params)
+    model, vinfo = build_model(spec)
+    rho_grid = lmi.grid_points(spec.box, spec.L)
+    t_model = time.perf_counter() - t0
+    label = f"quasi-LPV {phase}"
+    common = dict(solver=spec.solver, options=spec.solver_options, margin=spec.lmi_margin,
+                  seed=spec.seed)
+    res = lmi.xn_synthesis(model, rho_grid, x_min=spec.x_min, xn_iterations=spec.xn_iterations,
+                           backoff=spec.backoff, xn_rtol=spec.xn_rtol, label=label, **common)
+    t_syn = time.perf_counter() - t0 - t_model
+    gamma_inf = float("nan")
+    inf_info = None
+    if with_infimum:
+        inf = lmi.xn_synthesis(model, rho_grid, x_min=1.0 / spec.infimum_k_max,
+                               xn_iterations=0, centre=False, label=f"{label} infimum",
+                               **common)
+        gamma_inf = inf.gamma_opt
+        inf_info = inf.solver_infos[0].as_dict()
+    t_inf = time.perf_counter() - t0 - t_model - t_syn
+    pts = check_points(spec)
+    cert = lmi.certificate(model, pts, res.Xc, res.Nc, res.gamma)
+    cert_v = None
+    if spec.velocity_mode != "vertices":
+        model_v, _ = build_model(spec, "vertices")
+        cert_v = lmi.certificate(model_v, pts, res.Xc, res.Nc, res.gamma)
+    sampled = sampled_data_check(model, pts, res.Xc, spec.Ts)
+    t_check = time.perf_counter() - t0 - t_model - t_syn - t_inf
+    grid_pts = model.at(rho_grid)
+    Xg, _ = lmi.x_of(grid_pts, res.Xc)
+    K_grid = model.gain(Xg)
+    A_grid = grid_pts.Ahat[:, 0] + model.B2 @ model.C2
+    if spec.velocity_mode == "vertices":
+        A_grid = build_model(spec, "zero")[0].frozen_A(rho_grid)[:, 0]
+    timings = {"model_s": t_model, "synthesis_s": t_syn, "infimum_s": t_inf,
+               "certificate_s": t_check, "total_s": time.perf_counter() - t0,
+               "solver_s": sum(i.solve_time_s for i in res.solver_infos),
+               "build_s": sum(i.extra["build_time_s"] + i.extra["assembly_s"]
+                              for i in res.solver_infos)}
+    part = PHASES[phase]
+    meta = {
+        "controller": "quasi_lpv",
+        "phase": phase,
+        "partition": part.label,
+        "controlled": list(part.controlled),
+        "active": list(part.active),
+        "scheduling": list(spec.scheduling),
+        "sched_state": list(model.sched_state),
+        "basis": list(spec.basis),
+        "n_basis": list(spec.n_basis),
+        "basis_dropped_duplicates": list(spec.dropped),
+        "n_basis_dropped_duplicates": list(spec.n_dropped),
+        "box_rad": spec.box.tolist(),
+        "rate_bound_rad_s": spec.rate.tolist(),
+        "L": spec.L,
+        "n_grid_points": int(rho_grid.shape[0]),
+        "n_lmis": res.n_lmis,
+        "n_lmis_paper_formula": int((2**spec.m + 1) * spec.L**spec.m),
+        "velocity": {**vinfo, "bound_rad_s": spec.velocity_bound.tolist()},
+        "design_q_rad": spec.design_q.tolist(),
+        "k_max": spec.k_max,
+        "x_min": spec.x_min,
+        "infimum_k_max": spec.infimum_k_max,
+        "backoff": spec.backoff,
+        "lmi_margin": spec.lmi_margin,
+        "centring_margin": res.margin,
+        "xn_iterations": spec.xn_iterations,
+        "gamma": res.gamma,
+        "gamma_xn": res.gamma_opt,
+        "gamma_infimum": gamma_inf,
+        "gamma_history": res.history,
+        "solver": spec.solver,
+        "solver_options": spec.solver_options,
+        "solver_status": [i.status for i in res.solver_infos],
+        "solver_iterations": [i.iterations for i in res.solver_infos],
+        "solver_infos": [i.as_dict() for i in res.solver_infos],
+        "infimum_solver_info": inf_info,
+        "certificate": {**cert.as_dict(), "refine": spec.refine,
+                        "random_points": spec.random_points, "seed": spec.seed},
+        "certificate_velocity_box": None if cert_v is None else cert_v.as_dict(),
+        "certificate_max_eig": cert.max_eig,
+        "certificate_passed": cert.passed,
+        "max_gain_norm": cert.max_gain,
+        "sampled_data": sampled,
+        "timings_s": timings,
+        "units": "rad, rad/s; X in the state coordinates x_c = [dq~_c; q~_c]",
+        "params": spec.raw,
+    }
+    return QuasiLPVDesign(spec=spec, model=model, result=res, gamma_infimum=gamma_inf,
+                          rho_grid=rho_grid, A_grid=A_grid, K_grid=K_grid, certificate=cert,
+                          certificate_velocity=cert_v, sampled=sampled, timings=timings,
+                          metadata=meta)
+
+
+def gains_entries(design: QuasiLPVDesign) -> dict:
+    """The tidy-gains entries of a design (see :func:`replicate.io.write_gains`)."""
+    res, model = design.result, design.model
+    m = design.spec.m
+    entries = {
+        "X_i": res.Xc,  # k = basis index of f_i
+        "N_i": np.swapaxes(res.Nc, 1, 2),  # k = basis index of g_i; (n, pairs)
+        "gamma": res.gamma,
+        "gamma_xn": res.gamma_opt,
+        "gamma_infimum": design.gamma_infimum,
+        "rho": design.rho_grid.reshape(-1, 1, m),  # k = grid point, col = parameter
+        "A": design.A_grid,
+        "K": design.K_grid,
+        "B1": model.B1,
+        "B2": model.B2,
+        "C1": model.C1,
+        "C2": model.C2,
+        "box": design.spec.box,
+        "certificate_max_eig": design.certificate.max_eig,
+        "certificate_passed": float(design.certificate.passed),
+    }
+    if design.spec.k_max is not None:
+        entries["k_max"] = design.spec.k_max
+    if res.Nc.shape[1] == 0:
+        entries.pop("N_i")
+    if not np.isfinite(design.gamma_infimum):
+        entries.pop("gamma_infimum")
+    return entries
+
+
+# --------------------------------------------------------------------------- controller
+class QuasiLPVController:
+    """Sampled quasi-LPV controller ``(t, q, dq, ref) -> tau`` of one phase (nominal model).
+
+    ``u = -(B2' X^-1(rho) + C2) x~_c`` (eq. (13)) with ``rho`` taken from the actual error and
+    clipped to the design box; torque by eq. (4) (AAA) / eq. (8) (APA phases) computed with
+    :func:`replicate.partition.reduced_dynamics`, placed at the active joints.
+    """
+
+    def __init__(self, gains: dict, meta: dict, phase: str,
+                 params: arm.ArmParameters | None = None) -> None:
+        if meta.get("controller") != "quasi_lpv":
+            raise ValueError(f"gains metadata controller = {meta.get('controller')!r}: not a "
+                             "quasi-LPV design")
+        if meta.get("phase") != phase:
+            raise ValueError(f"phase = {phase!r}: the gains file was designed for "
+                             f"{meta.get('phase')!r}")
+        self.phase = phase
+        self.part = PHASES[phase]
+        self.params = params
+        Xc = np.asarray(gains["X_i"], dtype=float)
+        self.Xc = Xc if Xc.ndim == 3 else Xc[None]
+        self.B2 = np.atleast_2d(gains["B2"])
+        self.C2 = np.atleast_2d(gains["C2"])
+        self.box = np.atleast_2d(gains["box"])
+        m = self.box.shape[0]
+        self.basis = lmi.Basis(tuple(meta["basis"]), m)
+        if len(self.basis) != self.Xc.shape[0]:
+            raise ValueError(f"gains: {self.Xc.shape[0]} X_i for basis {meta['basis']}")
+        self._parts = list(self.basis._parts())  # (kind, rho index) per basis function
+        self.sched_state = np.asarray(meta["sched_state"], dtype=int)
+        self.c = np.asarray(self.part.controlled, dtype=int)
+        self.r = np.asarray(self.part.remaining, dtype=int)
+        self.a = np.asarray(self.part.active, dtype=int)
+        self.gamma = float(np.asarray(gains["gamma"]).ravel()[0])
+        self._last = {"lpv_rho1": math.nan, "lpv_rho2": math.nan, "lpv_clipped": 0.0}
+
+    def feedback(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        """``u`` of eq. (13) at the state ``x = x~_c``; returns (u, rho used, clipped)."""
+        rho_raw = x[self.sched_state]
+        rho = np.clip(rho_raw, self.box[:, 0], self.box[:, 1])
+        X = np.zeros_like(self.Xc[0])
+        for (kind, d), Xi in zip(self._parts, self.Xc, strict=True):
+            X += Xi if kind is None else (math.cos(rho[d]) if kind == "cos"
+                                          else math.sin(rho[d])) * Xi
+        u = -(self.B2.T @ np.linalg.solve(X, x) + self.C2 @ x)
+        return u, rho, bool(np.any(rho != rho_raw))
+
+    def __call__(self, t, q, dq, ref) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        dq = np.asarray(dq, dtype=float)
+        c = self.c
+        x = np.concatenate((dq[c] - ref.dqd[c], q[c] - ref.qd[c]))  # eq. (3) / (6)
+        u, rho, clipped = self.feedback(x)
+        rd = reduced_dynamics(self.part, q, dq, self.params)
+        tau_a = (rd.Mbar @ (ref.ddqd[c] + u) + rd.Cbar @ ref.dqd[c] + rd.Fbar + rd.Gbar)
+        if self.r.size:
+            dq_r = dq[self.r]
+            tau_a = tau_a + rd.Dbar @ dq_r  # eq. (8)
+        tau = np.zeros(3)
+        tau[self.a] = tau_a
+        self._last = {f"lpv_rho{i + 1}": float(v) for i, v in enumerate(rho)}
+        self._last["lpv_clipped"] = float(clipped)
+        return tau
+
+    def info(self) -> dict[str, float]:
+        """Scheduling parameters used at the last call and whether they were clipped."""
+        return dict(self._last)
+
+
+def controller_from_gains(path, phase: str) -> QuasiLPVController:
+    """Load ``results/gains/quasi_lpv/<phase>.parquet`` and return its controller."""
+    from replicate.io import read_gains
+
+    gains, meta = read_gains(path)
+    return QuasiLPVController(gains, meta, phase)
+
+
+# --------------------------------------------------------------------------- CLI
+def _summary(design: QuasiLPVDesign) -> str:
+    md = design.metadata
+    lines = [
+        f"quasi-LPV {md['phase']} ({md['partition']}): {md['n_lmis']} LMIs on "
+        f"{md['n_grid_points']} grid points (paper formula {md['n_lmis_paper_formula']}), "
+        f"velocity mode {md['velocity']['velocity_mode']}",
+        f"  gamma = {md['gamma']:.6g} (X-N optimum {md['gamma_xn']:.6g}, back-off "
+        f"{md['backoff']}), gamma_infimum = {md['gamma_infimum']:.7f}, k_max = {md['k_max']}",
+        "  gamma per X-N step: " + ", ".join(
+            f"{h['step']}{h['iteration']}={h['gamma']:.6g}" for h in md["gamma_history"]),
+        f"  certificate: max eig {md['certificate_max_eig']:.3g} on "
+        f"{md['certificate']['n_points']} points -> "
+        f"{'PASS' if md['certificate_passed'] else 'FAIL'}; max ||K|| = "
+        f"{md['max_gain_norm']:.4g}",
+        f"  sampled-data (Ts = {md['sampled_data']['Ts_s']} s): max spectral radius "
+        f"{md['sampled_data']['max_spectral_radius']:.4f}, fastest pole |lambda| Ts = "
+        f"{md['sampled_data']['max_pole_modulus_times_Ts']:.3f}",
+        f"  time: total {md['timings_s']['total_s']:.2f} s, solver "
+        f"{md['timings_s']['solver_s']:.2f} s, build {md['timings_s']['build_s']:.2f} s",
+    ]
+    cv = md.get("certificate_velocity_box")
+    if cv:
+        lines.insert(4, f"  certificate over the velocity box (not designed for): max eig "
+                        f"{cv['max_eig']:.3g} -> {'PASS' if cv['passed'] else 'FAIL'}")
+    return "\n".join(lines)
+
+
+def cli(argv: list[str]) -> int:
+    """``python -m replicate synth-quasi-lpv --phase P --params JSON --out PATH``."""
+    from replicate.io import write_gains
+
+    ap = argparse.ArgumentParser(prog="python -m replicate synth-quasi-lpv",
+                                 description="quasi-LPV H-infinity synthesis (Section IV)")
+    ap.add_argument("--phase", required=True, choices=sorted(PHASES))
+    ap.add_argument("--params", required=True,
+                    help="JSON of config['quasi_lpv'][phase] plus 'solver' and 'seed'")
+    ap.add_argument("--out", required=True, type=Path, help="gains parquet to write")
+    args = ap.parse_args(argv)
+    try:
+        params = json.loads(args.params)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"--params is not valid JSON ({exc})") from exc
+    try:
+        design = synthesize(args.phase, params)
+    except SynthesisError:
+        if args.out.exists():
+            print(f"note: {args.out} left untouched", file=sys.stderr)
+        raise
+    print(_summary(design))
+    if not design.certificate.passed:
+        print("warning: the certificate check FAILED; the design is flagged "
+              "(certificate_passed = 0)", file=sys.stderr)
+    write_gains(args.out, gains_entries(design), metadata=design.metadata)
+    print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,348 @@
+"""Tests of the quasi-LPV H-infinity synthesis (Section IV) and its controller.
+
+The LMI machinery is checked against an independent H-infinity Riccati computation, the
+paper's designs are run on a coarse grid (L = 3) to keep the file fast.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+import yaml
+from scipy.linalg import schur
+
+from replicate import model as arm
+from replicate.cli import main as cli_main
+from replicate.controllers import lmi
+from replicate.controllers import quasi_lpv as qlpv
+from replicate.controllers.base import SynthesisError
+from replicate.io import read_gains
+from replicate.partition import PHASES, controlled_blocks, reduced_dynamics
+from replicate.simulate import ReferenceSample
+
+CONFIG = yaml.safe_load(open(arm.data_dir().parent / "config" / "config.yaml"))
+SEED = 20040601
+
+
+def phase_params(phase: str, **over) -> dict:
+    p = copy.deepcopy(CONFIG["quasi_lpv"][phase])
+    p.update(solver=CONFIG["quasi_lpv"]["solver"], seed=CONFIG["seed"])
+    p.update(over)
+    return p
+
+
+def lti_model(A, B1, B2, C1):
+    """A one-parameter 'LPV' model whose A does not depend on rho, no rate term."""
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    B2 = np.asarray(B2, float)
+    return lmi.LPVModel(
+        A_of=lambda r: A[None], B1=B1, B2=B2, C1=C1, C2=np.zeros((B2.shape[1], n)),
+        box=[[-1.0, 1.0]], rate_lower=[0.0], rate_upper=[0.0],
+        fbasis=lmi.Basis(("one",), 1), gbasis=lmi.Basis(("one",), 1),
+    )
+
+
+def riccati_gamma(A, B1, B2, C1, lo=1e-2, hi=1e2, tol=1e-9):
+    """Infimum of gamma for H-infinity state feedback with z = [C1 x; u] by bisection on the
+    Hamiltonian of A'P + PA + P(B1B1'/g^2 - B2B2')P + C1'C1 = 0 (stabilising P > 0)."""
+    n = A.shape[0]
+
+    def ok(g):
+        H = np.block([[A, B1 @ B1.T / g**2 - B2 @ B2.T], [-C1.T @ C1, -A.T]])
+        if np.min(np.abs(np.linalg.eigvals(H).real)) < 1e-10:
+            return False
+        _, Z, sdim = schur(H, sort="lhp")
+        if sdim != n:
+            return False
+        P = Z[n:, :n] @ np.linalg.inv(Z[:n, :n])
+        P = 0.5 * (P + P.T)
+        return bool(np.linalg.eigvalsh(P).min() > 0)
+
+    assert ok(hi) and not ok(lo)
+    while hi / lo - 1 > tol:
+        mid = np.sqrt(lo * hi)
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return hi
+
+
+# ------------------------------------------------------------------ LMI assembly
+def test_lmi_optimum_matches_hinf_riccati_bound():
+    """Constant A, constant X, no rate term: min gamma of LMI (12) = H-inf ARE bound."""
+    A = np.array([[0.0, 1.0], [-1.0, -0.2]])
+    B1 = np.array([[1.0], [0.5]])
+    B2 = np.array([[0.0], [1.0]])  # B1 != B2: the bound is finite and > 1 here
+    C1 = np.eye(2)
+    g_are = riccati_gamma(A, B1, B2, C1)
+    m = lti_model(A, B1, B2, C1)
+    res = lmi.xn_synthesis(m, lmi.grid_points(m.box, 2), x_min=1e-9, xn_iterations=0,
+                           margin=0.0, backoff=0.01,
+                           options=qlpv.DEFAULT_SOLVER_OPTIONS["CLARABEL"])
+    assert 1.0 < g_are < 10.0
+    assert res.gamma_opt == pytest.approx(g_are, rel=2e-4)
+    # the centred solution is a certificate of (12) at the backed-off level, and its gain
+    # is a stabilising H-infinity state feedback
+    assert res.gamma == pytest.approx(1.01 * res.gamma_opt)
+    cert = lmi.certificate(m, np.zeros((1, 1)), res.Xc, None, res.gamma)
+    assert cert.passed and cert.max_eig < 0
+    K = m.gain(res.Xc[0])
+    assert np.linalg.eigvals(A - B2 @ K).real.max() < 0
+
+
+def test_literal_reading_infimum_is_one_only_with_unbounded_gain():
+    """B1 = B2 (w and u share a channel): gamma -> 1 as the gain bound grows, never below."""
+    A = np.array([[0.0, 0.0], [1.0, 0.0]])  # double integrator x = [dq~; q~]
+    B = np.array([[1.0], [0.0]])
+    m = lti_model(A, B, B, np.eye(2))
+    grid = lmi.grid_points(m.box, 2)
+    gammas = []
+    for k_max in (5.0, 50.0, 5000.0):
+        r = lmi.xn_synthesis(m, grid, x_min=1.0 / k_max, xn_iterations=0, centre=False,
+                             options=qlpv.DEFAULT_SOLVER_OPTIONS["CLARABEL"])
+        gammas.append(r.gamma)
+    assert gammas[0] > gammas[1] > gammas[2] > 1.0 - 1e-6
+    assert gammas[2] < 1.001 and gammas[0] > 1.05
+
+
+def test_infeasible_problem_raises_synthesis_error():
+    # unstable A, B2 = 0: the (1,1) block 2X of (12) cannot be negative for X >= I
+    m = lti_model([[1.0]], [[1.0]], [[0.0]], [[1.0]])
+    with pytest.raises(SynthesisError, match="infeasible"):
+        lmi.xn_synthesis(m, lmi.grid_points(m.box, 2), x_min=1.0, xn_iterations=0,
+                         centre=False)
+
+
+# ------------------------------------------------------------------ bases and N(rho)
+def test_basis_values_gradients_and_dX():
+    b, dropped = lmi.Basis.from_names(["one", "cos_rho1", "sin_rho2", "cos_rho1"], 2)
+    assert b.names == ("one", "cos_rho1", "sin_rho2") and dropped == ["cos_rho1"]
+    rng = np.random.default_rng(SEED)
+    rho = rng.uniform(-0.5, 0.5, (5, 2))
+    assert np.allclose(b.values(rho), np.c_[np.ones(5), np.cos(rho[:, 0]), np.sin(rho[:, 1])])
+    h = 1e-6
+    for d in range(2):
+        e = np.zeros(2)
+        e[d] = h
+        fd = (b.values(rho + e) - b.values(rho - e)) / (2 * h)
+        assert np.allclose(b.gradients(rho)[:, :, d], fd, atol=1e-8)
+    # dX/drho from the coefficients equals the finite difference of X(rho)
+    m = lmi.LPVModel(A_of=lambda r: np.zeros((1, 2, 2)), B1=np.ones((2, 1)),
+                     B2=np.ones((2, 1)), C1=np.eye(2), C2=np.zeros((1, 2)),
+                     box=[[-1, 1], [-1, 1]], rate_lower=[-1, -1], rate_upper=[1, 1],
+                     fbasis=b, gbasis=b)
+    Xc = rng.standard_normal((3, 2, 2))
+    Xc = Xc + np.swapaxes(Xc, 1, 2)
+    X, dX = lmi.x_of(m.at(rho), Xc)
+    for d in range(2):
+        e = np.zeros(2)
+        e[d] = h
+        fd = (lmi.x_of(m.at(rho + e), Xc)[0] - lmi.x_of(m.at(rho - e), Xc)[0]) / (2 * h)
+        assert np.allclose(dX[:, d], fd, atol=1e-7)
+    with pytest.raises(ValueError, match="rho index"):
+        lmi.Basis(("cos_rho3",), 2)
+    with pytest.raises(ValueError, match="unknown"):
+        lmi.Basis(("tan_rho1",), 1)
+
+
+@pytest.mark.parametrize("phase", ["AAA", "APA_u", "APA_l"])
+def test_N_of_rho_annihilates_the_state(phase):
+    spec = qlpv.parse_params(phase, phase_params(phase))
+    model, _ = qlpv.build_model(spec)
+    rng = np.random.default_rng(SEED)
+    x = rng.standard_normal((50, model.n))
+    rho = x[:, list(model.sched_state)]  # rho is part of the state (6)
+    Nc = rng.standard_normal((len(model.gbasis), model.n_pairs, model.n))
+    N = lmi.n_of(model.at(rho), Nc)
+    assert model.n_pairs == 1
+    assert np.abs(np.einsum("kab,kb->ka", N, x)).max() < 1e-12
+    assert np.abs(N).max() > 0.1  # and N is not trivially zero
+
+
+def test_rate_vertices_and_grid():
+    v = lmi.rate_vertices([-1, -2, -3], [1, 2, 3])
+    assert v.shape == (8, 3) and len({tuple(r) for r in v}) == 8
+    g = lmi.grid_points([[-1, 1], [0, 4]], 5)
+    assert g.shape == (25, 2) and {0.0, 4.0} <= set(g[:, 1])
+    with pytest.raises(ValueError, match="L = 1"):
+        lmi.grid_points([[-1, 1]], 1)
+
+
+# ------------------------------------------------------------------ paper designs
+@pytest.fixture(scope="module")
+def coarse_designs():
+    return {ph: qlpv.synthesize(ph, phase_params(ph, L=3)) for ph in ("AAA", "APA_l")}
+
+
+@pytest.mark.parametrize("phase", ["AAA", "APA_l"])
+def test_paper_design_coarse_grid(coarse_designs, phase):
+    d = coarse_designs[phase]
+    md = d.metadata
+    k_max = CONFIG["quasi_lpv"][phase]["k_max"]
+    assert np.all(np.isfinite(d.result.Xc)) and np.all(np.isfinite(d.K_grid))
+    assert d.certificate.passed and d.certificate.max_eig < 0
+    assert d.certificate.n_points == (4 * 2 + 1) ** 2 + 200  # grid 4x finer + random
+    assert d.certificate.max_gain <= k_max * (1 + 1e-6)  # ||K(rho)|| <= k_max off-grid too
+    # gamma: infimum (unbounded gain) ~ 1 <= X-N optimum <= certified (backed-off) level
+    assert 1.0 - 1e-5 <= d.gamma_infimum < d.result.gamma_opt < d.result.gamma
+    assert d.result.gamma == pytest.approx(d.result.gamma_opt * 1.01, rel=2e-3)
+    xs = [h["gamma"] for h in md["gamma_history"] if h["step"] == "X"]
+    assert all(b <= a * (1 + 1e-6) for a, b in zip(xs, xs[1:], strict=False))
+    assert md["sampled_data"]["stable"]
+    assert all(s == "optimal" for s in md["solver_status"])
+    assert md["n_lmis"] == (4 + 1) * 9 == md["n_lmis_paper_formula"]
+    if phase == "APA_l":
+        assert md["basis_dropped_duplicates"] == ["cos_rho1"] and d.result.Xc.shape[0] == 2
+
+
+def test_gains_file_roundtrip_and_controller(coarse_designs, tmp_path):
+    from replicate.io import write_gains
+
+    d = coarse_designs["AAA"]
+    path = tmp_path / "AAA.parquet"
+    write_gains(path, qlpv.gains_entries(d), metadata=d.metadata)
+    g, meta = read_gains(path)
+    assert g["X_i"].shape == (3, 6, 6) and g["rho"].shape == (9, 1, 2)
+    assert g["K"].shape == (9, 3, 6) and g["A"].shape == (9, 6, 6)
+    assert float(g["gamma"][0, 0]) == pytest.approx(d.result.gamma)
+    assert float(g["certificate_passed"][0, 0]) == 1.0 and meta["certificate_passed"]
+    assert meta["certificate_max_eig"] == pytest.approx(float(g["certificate_max_eig"][0, 0]))
+    # the stored K at the grid equals B2' X^-1 of the stored X_i
+    ctrl = qlpv.controller_from_gains(path, "AAA")
+    for k in (0, 4, 8):
+        x = np.zeros(6)
+        x[3:] = 0.0
+        x[[4, 5]] = g["rho"][k, 0]
+        u, rho, clipped = ctrl.feedback(x)
+        assert np.allclose(u, -g["K"][k] @ x, atol=1e-10) and not clipped
+    with pytest.raises(ValueError, match="designed for"):
+        qlpv.controller_from_gains(path, "APA_u")
+
+
+def _ref(rng):
+    return ReferenceSample(rng.uniform(-0.3, 0.3, 3), rng.uniform(-0.5, 0.5, 3),
+                           rng.uniform(-1, 1, 3))
+
+
+@pytest.mark.parametrize("phase", ["AAA", "APA_u", "APA_l"])
+def test_torque_law_gives_the_error_dynamics(coarse_designs, phase, tmp_path):
+    """Applying tau to the nominal arm yields q~_c'' = u - Mbar^-1 Cbar q~_c' (eq. (4)/(7))."""
+    if phase == "APA_u":
+        d = qlpv.synthesize(phase, phase_params(phase, L=2, xn_iterations=0))
+    else:
+        d = coarse_designs[phase]
+    from replicate.io import write_gains
+
+    path = tmp_path / f"{phase}.parquet"
+    write_gains(path, qlpv.gains_entries(d), metadata=d.metadata)
+    ctrl = qlpv.controller_from_gains(path, phase)
+    part = PHASES[phase]
+    c = list(part.controlled)
+    rng = np.random.default_rng(SEED)
+    for _ in range(5):
+        q = rng.uniform(-0.6, 0.6, 3)
+        dq = rng.uniform(-0.8, 0.8, 3)
+        if part.locked:
+            dq[list(part.locked)] = 0.0
+        ref = _ref(rng)
+        tau = ctrl(0.0, q, dq, ref)
+        assert tau.shape == (3,)
+        inactive = [j for j in range(3) if j not in part.active]
+        assert np.all(tau[inactive] == 0.0)  # passive / locked joints get no torque
+        x = np.concatenate((dq[c] - ref.dqd[c], q[c] - ref.qd[c]))
+        u, _, _ = ctrl.feedback(x)
+        if part.locked:  # joint 2 held: constrained dynamics of the free joints
+            blk = controlled_blocks(part, q, dq)
+            ddq_c = np.linalg.solve(blk["M_cc"], tau[c] - blk["C_cc"] @ dq[c] - blk["F_c"])
+        else:
+            ddq_c = arm.forward_dynamics(q, dq, tau)[c]
+        rd = reduced_dynamics(part, q, dq)
+        expected = ref.ddqd[c] + u - np.linalg.solve(rd.Mbar, rd.Cbar) @ x[: len(c)]
+        assert np.allclose(ddq_c, expected, atol=1e-9)
+
+
+def test_rho_is_clipped_to_the_design_box(coarse_designs, tmp_path):
+    from replicate.io import write_gains
+
+    d = coarse_designs["AAA"]
+    path = tmp_path / "AAA.parquet"
+    write_gains(path, qlpv.gains_entries(d), metadata=d.metadata)
+    ctrl = qlpv.controller_from_gains(path, "AAA")
+    x = np.zeros(6)
+    x[4] = np.radians(45.0)  # q~2 outside [-30, 30] deg
+    _, rho, clipped = ctrl.feedback(x)
+    assert clipped and rho[0] == pytest.approx(np.radians(30.0))
+    ctrl(0.0, np.array([0.0, np.radians(45), 0.0]), np.zeros(3),
+         ReferenceSample(np.zeros(3), np.zeros(3), np.zeros(3)))
+    assert ctrl.info()["lpv_clipped"] == 1.0
+
+
+# ------------------------------------------------------------------ certificate check
+def test_certificate_detects_a_broken_X(coarse_designs):
+    d = coarse_designs["AAA"]
+    model, res, spec = d.model, d.result, d.spec
+    grid = d.rho_grid
+    lo, h = spec.box[0, 0], (spec.box[0, 1] - spec.box[0, 0]) / (spec.L - 1)
+
+    def broken(rho):
+        """The design's X plus a bump that vanishes on the design grid."""
+        X, dX = lmi.x_of(model.at(rho), res.Xc)
+        phi = np.sin(np.pi * (rho[:, 0] - lo) / h) ** 2
+        dphi = 2 * np.sin(np.pi * (rho[:, 0] - lo) / h) * np.cos(
+            np.pi * (rho[:, 0] - lo) / h) * np.pi / h
+        X = X + 5.0 * phi[:, None, None] * np.eye(model.n)
+        dX = dX.copy()
+        dX[:, 0] += 5.0 * dphi[:, None, None] * np.eye(model.n)
+        return X, dX
+
+    on_grid = lmi.certificate(model, grid, gamma=res.gamma, Nc=res.Nc, X_fun=broken)
+    fine = lmi.certificate(model, qlpv.check_points(spec), gamma=res.gamma, Nc=res.Nc,
+                           X_fun=broken)
+    assert on_grid.passed and on_grid.max_eig < 0  # invisible on the design grid ...
+    assert not fine.passed and fine.max_eig > 0  # ... caught by the finer check grid
+    neg = lmi.certificate(model, grid, -res.Xc, res.Nc, res.gamma)
+    assert not neg.passed and neg.min_eig_X < 0
+
+
+# ------------------------------------------------------------------ CLI and errors
+def test_cli_writes_gains_and_fails_cleanly(tmp_path, capsys):
+    out = tmp_path / "gains" / "APA_l.parquet"
+    params = phase_params("APA_l", L=2, xn_iterations=1)
+    rc = cli_main(["synth-quasi-lpv", "--phase", "APA_l", "--params", json.dumps(params),
+                   "--out", str(out)])
+    assert rc == 0 and out.is_file()
+    g, meta = read_gains(out)
+    assert meta["phase"] == "APA_l" and meta["solver"] == "CLARABEL"
+    assert {"X_i", "N_i", "gamma", "gamma_infimum", "rho", "A", "K", "B1", "B2",
+            "C1"} <= set(g)
+    assert "gamma per X-N step" in capsys.readouterr().out
+    # an infeasible design (gain bound far too small) writes no file and exits 1
+    bad = tmp_path / "gains" / "bad.parquet"
+    rc = cli_main(["synth-quasi-lpv", "--phase", "APA_l", "--params",
+                   json.dumps({**params, "k_max": 0.01}), "--out", str(bad)])
+    err = capsys.readouterr().err
+    assert rc == 1 and not bad.exists()
+    assert "status" in err and "infeasible" in err
+
+
+@pytest.mark.parametrize(
+    ("over", "match"),
+    [
+        ({"scheduling": ["q2_err", "dq3_err"]}, "scheduling entry 'q2_err'"),
+        ({"box_deg": [[-30.0, 30.0]]}, "box_deg"),
+        ({"box_deg": [[30.0, -30.0], [-50.0, 50.0]]}, "lower < upper"),
+        ({"rate_deg_s": [50.0, -1.0]}, "rate_deg_s"),
+        ({"L": 1}, "L"),
+        ({"k_max": -3.0}, "k_max"),
+        ({"k_max": "20"}, "k_max"),
+        ({"velocity": {"mode": "mean"}}, "velocity.mode"),
+        ({"solver": "MOSEK"}, "solver"),
+        ({"gamma": 1.8}, "unknown keys"),
+        ({"basis": ["one", "cos_q3"]}, "basis function"),
+    ],
+)
+def test_bad_parameters_raise_value_error(over, match):
+    with pytest.raises(ValueError, match=match):
+        qlpv.parse_params("APA_l", phase_params("APA_l", **over))
