@@ -44,8 +44,9 @@ def cli(argv: list[str]) -> int:
         raise FileNotFoundError(f"{headline}: run `snakemake --cores 2 compare` first")
     text = splice(text, "headline", headline.read_text())
     bench = Path(args.benchmarks)
-    if bench.is_file():
-        text = splice(text, "benchmarks", bench.read_text())
+    if bench.is_file():  # nest its headings under the README's "## Benchmarks"
+        body = re.sub(r"^(#+) ", r"##\1 ", bench.read_text(), flags=re.M)
+        text = splice(text, "benchmarks", body)
     with io.atomic_write(readme) as tmp:
         tmp.write_text(text)
     print(f"updated {readme}")

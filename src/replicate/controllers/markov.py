@@ -1183,6 +1183,7 @@ def cli(argv: list[str]) -> int:
         "F": res.F, "X": res.X, "K": mm.K, "Gw": res.G, "P": sys.P,
         "gamma": res.gamma,
         "q_lin": mm.q_lin[:, None, :],
+        "dq_lin": np.zeros_like(mm.q_lin)[:, None, :],  # Table III: linearized at rest
         "configuration": mm.phase_index.astype(float)[:, None, None],
         "point": mm.point.astype(float)[:, None, None],
     }
