@@ -997,7 +997,7 @@ def github_anchor(heading: str) -> str:
 
 
 def register_entries(texts: Iterable[str]) -> dict[str, str]:
-    """``{assumption id: anchor}`` of every ``### A-XXX-n: title`` heading in ``texts``."""
+    """``{assumption id: anchor}`` of every ``### A-<TOPIC>-n: title`` heading in ``texts``."""
     out = {}
     for text in texts:
         for m in _HEADING.finditer(text):

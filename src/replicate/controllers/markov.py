@@ -943,6 +943,13 @@ def synthesize(
 
 
 # --- independent check: LMIs (bounded-real lemma for MJLS) -------------------------
+def _solve_quietly(prob, solver: str) -> None:
+    """Solve a cvxpy problem; an "inaccurate" outcome is reported in ``prob.status``."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        prob.solve(solver=_lmi_solver(solver))
+
+
 def _lmi_solver(solver: str):
     import cvxpy as cp
 
@@ -1010,9 +1017,7 @@ def lmi_synthesis(
     prob = cp.Problem(obj, cons)
     t1 = time.perf_counter()
     try:
-        with warnings.catch_warnings():  # "inaccurate" is reported in the status
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=_lmi_solver(solver))
+        _solve_quietly(prob, solver)
     except cp.error.SolverError as exc:
         return {"status": f"solver_error: {exc}", "feasible": False, "gamma": gamma, "F": None,
                 "solve_time_s": time.perf_counter() - t1, "setup_time_s": t1 - t0}
@@ -1066,9 +1071,7 @@ def lmi_closed_loop_norm(sys: MJLS, F, *, solver: str = "CLARABEL", eps: float =
     prob = cp.Problem(cp.Minimize(g), cons)
     t1 = time.perf_counter()
     try:
-        with warnings.catch_warnings():  # "inaccurate" is reported in the status
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=_lmi_solver(solver))
+        _solve_quietly(prob, solver)
     except cp.error.SolverError as exc:
         return {"status": f"solver_error: {exc}", "gamma": None,
                 "solve_time_s": time.perf_counter() - t1}
