@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import os
 import re
 import shutil
 import subprocess
@@ -36,9 +35,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from replicate.workspace import copy_workflow, workflow_env
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-COPIED = ("Snakefile", "workflow", "config", "data", "docs", "profiles", "README.md")
 TARGETS = {"cold": 120.0, "noop": 3.0, "figure": 15.0, "experiment_8s": 1.0}
 """Targets on the 2-core machine, in s."""
 
@@ -59,23 +59,10 @@ simulator = _load("simulator")
 
 
 def copy_repo(dst: Path) -> Path:
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".snakemake")
-    dst.mkdir(parents=True, exist_ok=True)
-    for name in COPIED:
-        src = ROOT / name
-        if src.is_dir():
-            shutil.copytree(src, dst / name, ignore=ignore)
-        elif src.is_file():
-            shutil.copy2(src, dst / name)
-    (dst / "figures").mkdir(exist_ok=True)
-    return dst
+    return copy_workflow(ROOT, dst)
 
 
-def _env(repo: Path) -> dict:
-    env = dict(os.environ)
-    env["REPLICATE_DATA"] = str(repo / "data")
-    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
-    return env
+_env = workflow_env
 
 
 def snakemake(repo: Path, *args) -> tuple[float, str]:

@@ -25,6 +25,7 @@ from replicate.compare import (
     total_variation,
     verdict,
 )
+from replicate.controllers.markov import transition_from_blocks
 
 ROOT = Path(__file__).resolve().parents[1]
 REF = ROOT / "data" / "reference"
@@ -81,16 +82,6 @@ def synthetic_run(t_end=10.0, Ts=0.01, qf_deg=(20.0, 20.0, 20.0), T=4.0, phases=
     return df
 
 
-def markov_P():
-    """The 24x24 transition matrix of the replication notes (CERob's P, block form (37))."""
-    P = np.zeros((24, 24))
-    I8 = np.eye(8)
-    P[:8, :8] = 0.09 + 0.18 * I8
-    P[:8, 8:16] = 0.10 * I8
-    for a, b in ((8, 16), (16, 8)):
-        P[a:a + 8, a:a + 8] = 0.08 + 0.16 * I8
-        P[a:a + 8, b:b + 8] = 0.20 * I8
-    return P
 
 
 def write_inputs(tmp: Path, *, markov_gamma=10.0, with_q_lin=True) -> dict:
@@ -138,7 +129,7 @@ def write_inputs(tmp: Path, *, markov_gamma=10.0, with_q_lin=True) -> dict:
             gains.append(str(p))
     pts = np.array([[5 + 10 * (i % 2), 5 + 10 * ((i // 2) % 2), 5 + 10 * (i // 4)]
                     for i in range(8)], dtype=float)
-    entries = {"P": markov_P(), "gamma": markov_gamma}
+    entries = {"P": transition_from_blocks(), "gamma": markov_gamma}
     if with_q_lin:
         entries["q_lin"] = np.radians(np.vstack([pts, pts, pts]))
     p = tmp / "results" / "gains" / "markov" / "uarm2.parquet"

@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from replicate import figures, io
+from replicate.controllers.markov import transition_from_blocks
 
 ROOT = Path(__file__).resolve().parents[1]
 STYLE = {"width_in": 3.5, "height_in": 2.6, "dpi": 40}
@@ -37,15 +38,6 @@ def synthetic_trajectory(markov=False, Ts=0.01, t_end=6.0):
     return df
 
 
-def markov_P():
-    P = np.zeros((24, 24))
-    I8 = np.eye(8)
-    P[:8, :8] = 0.09 + 0.18 * I8
-    P[:8, 8:16] = 0.10 * I8
-    for a, b in ((8, 16), (16, 8)):
-        P[a:a + 8, a:a + 8] = 0.08 + 0.16 * I8
-        P[a:a + 8, b:b + 8] = 0.20 * I8
-    return P
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +48,7 @@ def inputs(tmp_path_factory):
         if quantity == "model":
             p = root / "gains" / folder / f"{stem}.parquet"
             if not p.exists():
-                io.write_gains(p, {"P": markov_P(), "gamma": 10.0})
+                io.write_gains(p, {"P": transition_from_blocks(), "gamma": 10.0})
         else:
             p = root / "trajectories" / folder / f"{stem}.parquet"
             if not p.exists():

@@ -27,33 +27,19 @@ import pytest
 import yaml
 
 from replicate import io
+from replicate.workspace import copy_workflow, workflow_env
 
 ROOT = Path(__file__).resolve().parents[1]
-COPIED = ("Snakefile", "workflow", "config", "data", "docs", "profiles", "README.md")
 RUN_TIMEOUT = 900  # s, one complete run (about 2 min expected)
 
 
 # --- helpers -----------------------------------------------------------------------------
 def copy_repo(dst: Path) -> Path:
     """Copy the workflow's files (not results, logs, figures or .snakemake) to ``dst``."""
-    dst.mkdir(parents=True, exist_ok=True)
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".snakemake")
-    for name in COPIED:
-        src = ROOT / name
-        if src.is_dir():
-            shutil.copytree(src, dst / name, ignore=ignore)
-        elif src.is_file():
-            shutil.copy2(src, dst / name)
-    (dst / "figures").mkdir(exist_ok=True)
-    return dst
+    return copy_workflow(ROOT, dst)
 
 
-def env_for(repo: Path) -> dict:
-    env = dict(os.environ)
-    env["REPLICATE_DATA"] = str(repo / "data")
-    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
-    env.pop("SNAKEMAKE_PROFILE", None)
-    return env
+env_for = workflow_env
 
 
 def smk(repo: Path, *args, timeout: float = RUN_TIMEOUT) -> subprocess.CompletedProcess:
