@@ -4,6 +4,8 @@ Builds the 24-mode UArm II design of ``config/config.yaml`` and times
 
 * the coupled-Riccati synthesis (value iteration + gamma bisection, what the workflow runs),
 * the LMI synthesis (bounded-real lemma, cvxpy + Clarabel, gamma minimized in one solve),
+  on the 12 orbits of the mode symmetry (what the workflow's LMI check solves) and on all
+  24 modes (Clarabel ends that one "optimal_inaccurate" and the after-check rejects it),
 * the LMI analysis of the Riccati closed loop (its H-infinity norm),
 
 then prints a table with times, iterations, gamma and the LMI / Riccati time ratio.
@@ -55,13 +57,21 @@ def main(argv=None) -> int:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             t0 = time.perf_counter()
-            lmi = mjls_lmi.lmi_synthesis(mm.system)
+            lmi = mjls_lmi.lmi_synthesis(mm.system, symmetries=[mk.mode_symmetry()])
             t_lmi = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            try:
+                full = mjls_lmi.lmi_synthesis(mm.system)
+                full_status, full_gamma = full["status"], f"{full['gamma']:.5f}"
+            except mjls_lmi.LMIInaccurateError:
+                full_status, full_gamma = "inaccurate: rejected", "-"
+            t_full = time.perf_counter() - t0
             t0 = time.perf_counter()
             cl = mjls_lmi.lmi_closed_loop_norm(mm.system, res.F)
             t_cl = time.perf_counter() - t0
-        rows.append(("LMI synthesis (min gamma, Clarabel)", t_lmi, lmi["status"],
+        rows.append(("LMI synthesis (mode symmetry, 12 modes)", t_lmi, lmi["status"],
                      f"{lmi['gamma']:.5f}" if lmi["gamma"] else "-"))
+        rows.append(("LMI synthesis (all 24 modes)", t_full, full_status, full_gamma))
         rows.append(("LMI analysis of Riccati closed loop", t_cl, cl["status"],
                      f"{cl['gamma']:.5f}" if cl["gamma"] else "-"))
     print(f"Markov-jump H-infinity design: N = {mm.system.N} modes, n = {mm.system.n}, "

@@ -29,6 +29,45 @@ brakes:
   damping_ratio: 0.2
   lag_s: 0.02
 
+# Robustness study (issue 11): the plant family and the sensor/actuator effects, used only by
+# the batched simulator; the paper-figure runs keep the plant section above. Every value and
+# distribution is explained in docs/assumptions.md (A-ROB-1..12); each item has a switch.
+robustness:
+  parametric:                           # relative error per link (A-ROB-1)
+    enabled: true
+    m: {distribution: uniform, spread: 0.1}
+    I: {distribution: uniform, spread: 0.2}
+    lc: {distribution: uniform, spread: 0.1}
+    F: {distribution: uniform, spread: 0.3}
+  payload: {enabled: true, low_kg: 0.0, high_kg: 0.1}          # tip of link 3 (A-ROB-2)
+  coulomb:                              # Fc_j tanh(dq_j / v_s) (A-ROB-3)
+    enabled: true
+    low_Nm: [0.0, 0.0, 0.0]
+    high_Nm: [0.02, 0.02, 0.02]
+    smoothing_deg_s: 0.3
+  actuator: {enabled: true, alpha_V_per_Nm: 4.4, voltage_limit_V: 10.0}   # |tau| <= 2.27 N m
+  dac: {enabled: true, bits: 13}        # A-ROB-5
+  encoder: {enabled: true, counts_per_rev: 4000}                # A-ROB-6
+  velocity: {estimator: filtered, cutoff_hz: 20.0}              # A-ROB-7
+  noise: {enabled: false, std_counts: 0.5}                      # A-ROB-9
+  delay: {enabled: true, samples: 1}                            # A-ROB-10
+  divergence: {max_speed_deg_s: 1000.0, max_error_deg: 180.0}   # A-ROB-11
+  settling_band_deg: 1.0                                        # A-ROB-12
+  study:                                # the Monte Carlo study (A-ROB-14, -15)
+    plants: 64                          # the default run's modest study (1e4-1e5 on a cluster)
+    shard_size: 64                      # plants per shard job (Snakemake scatter/gather)
+    seed: 20040601                      # seed of the plant draws (A-ROB-8)
+    band_plants: 64                     # the first plants drawn in the VI-C band figure
+    item_plants: 16                     # the first plants of each item study
+    item_studies:                       # the same plants, only these items on (A-ROB-15)
+      parametric: [parametric, payload]
+      friction: [coulomb]
+      sensors_actuators: [actuator, dac, encoder, velocity, noise, delay]
+  summary:                              # how the report reads the distributions (A-ROB-16)
+    confidence: 0.95                    # Wilson interval of a claim's fraction of plants
+    range_pct: [5.0, 95.0]              # the range given beside a number's median
+    unchanged_fraction: 0.9             # "unchanged": nominal verdict on >= 90 % of plants
+
 seed: 20040601   # fixed seed for every random check (certificate spot checks)
 
 experiments:
@@ -101,9 +140,14 @@ game_theory:
 # of APA_l (the key keeps the _deg_s suffix). APA_l's basis is printed with a duplicate;
 # the duplicate is dropped as linearly dependent (A-QLPV-5). n_basis (the basis of N(rho))
 # repeats basis, as in the paper (A-QLPV-4). The solver tolerances (solver_options, per
-# phase) are left at their schema defaults (A-QLPV-10).
+# phase) are left at their schema defaults (A-QLPV-10). The stored designs are certified
+# over the joint-velocity box |dq_j| <= 60 deg/s (velocity mode vertices, A-QLPV-3: the
+# largest |dq| of any run is 53.7 deg/s); the paper's zero-velocity design (125 LMIs) is
+# made as the labelled variant results/gains/quasi_lpv/<phase>_zero_velocity.parquet.
+# Solver: the project's interior-point method on the structured Schur complement
+# (A-QLPV-13); CLARABEL, CLARABEL_DIRECT and SCS reach the same gamma, slower.
 quasi_lpv:
-  solver: CLARABEL
+  solver: SCHUR_IPM
   AAA:
     scheduling: [q2_err, q3_err]
     box_deg: [[-30.0, 30.0], [-30.0, 30.0]]
@@ -112,7 +156,7 @@ quasi_lpv:
     n_basis: [one, cos_rho1, cos_rho2]
     L: 5
     xn_iterations: 2
-    velocity: {mode: zero, bound_deg_s: [50.0, 50.0, 50.0]}  # A-QLPV-3: dq in A(rho)
+    velocity: {mode: vertices, bound_deg_s: [60.0, 60.0, 60.0]}  # A-QLPV-3: dq in A(rho)
     design_q_deg: [0.0, 0.0, 0.0]   # A-QLPV-2: q = design_q + rho (scheduled joints)
     k_max: 20.0                     # A-QLPV-6: ||K(rho)|| <= k_max = 0.1 / Ts; null = no bound
     infimum_k_max: 1.0e+6           # bound used to approach the unbounded-gain infimum
@@ -129,7 +173,7 @@ quasi_lpv:
     n_basis: [one, cos_rho1, cos_rho2]
     L: 5
     xn_iterations: 2
-    velocity: {mode: zero, bound_deg_s: [50.0, 50.0, 50.0]}
+    velocity: {mode: vertices, bound_deg_s: [60.0, 60.0, 60.0]}
     design_q_deg: [0.0, 0.0, 0.0]
     k_max: 20.0
     infimum_k_max: 1.0e+6
@@ -146,7 +190,7 @@ quasi_lpv:
     n_basis: [one, cos_rho1, cos_rho1]
     L: 5
     xn_iterations: 2
-    velocity: {mode: zero, bound_deg_s: [50.0, 50.0, 50.0]}
+    velocity: {mode: vertices, bound_deg_s: [60.0, 60.0, 60.0]}
     design_q_deg: [0.0, 0.0, 0.0]
     k_max: 20.0
     infimum_k_max: 1.0e+6
@@ -168,6 +212,44 @@ markov:
   pd_discretization: sampled            # sampled: A = Ad - Bd K; continuous: ZOH of A - B K
   performance_output: torque            # torque: z = [e; tau]; input: z = [e; u]
   padding: hold                         # joints outside q_c: hold (A diagonal 1) | zero
+  sign: consistent                      # consistent: tau = u - K e | printed: +M^-1 K_P (A-MJ-1)
+  disturbance_scale: 1.0                # W = s B (eq. (36): s = 1; A-MJ-5)
+  design_parameters: data/uarm2_parameters.csv   # arm of the design model (Table I)
+  reading: paper                        # the reading stored at results/gains/markov/uarm2.parquet
+  # Named readings (A-MJ-12): each overrides some of the settings above. The default one
+  # (reading) is the workflow's Markov design; the others are compared with it in
+  # results/tables/markov_readings.csv. Every controller faces the same plant (Table I).
+  readings:
+    paper:
+      description: "the paper's conventions as read here: consistent sign, PD at the samples, z = [e; tau], hold padding, printed PD gains, Table I"
+    toolbox:
+      description: "the authors' toolbox data: printed sign, PD closed before the ZOH, z = [e; u], hold padding, toolbox PD gains, toolbox inertias and no friction"
+      sign: printed
+      pd_discretization: continuous
+      performance_output: input
+      pd_gains: &toolbox_pd_gains
+        AAA:
+          KP: [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5]]
+          KD: [[0.02, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.02]]
+        APA_u:
+          KP: [[-1.0, 0.0], [0.0, 0.7]]
+          KD: [[-0.05, 0.0], [0.0, 0.05]]
+        APA_l:
+          KP: [[1.2, 0.0], [0.0, 0.3]]
+          KD: [[-0.057, 0.0], [-0.009, 0.010]]   # not given: fitted to the toolbox data (A-MJ-11)
+      design_parameters: data/uarm2_parameters_toolbox.csv
+    toolbox_table1:
+      description: "the toolbox conventions and PD gains on Table I's arm (isolates the effect of inertias and friction)"
+      sign: printed
+      pd_discretization: continuous
+      performance_output: input
+      pd_gains: *toolbox_pd_gains
+    paper_input:
+      description: "the paper reading with z = [e; u] (the VII-B normalisation C'D = 0) instead of z = [e; tau]"
+      performance_output: input
+    zero_padding:
+      description: "the paper reading with zero padding (the literal 'lines and columns of zeros')"
+      padding: zero
   pd_gains:
     AAA:
       KP: [[0.2, 0.0, 0.0], [0.0, 0.15, 0.0], [0.0, 0.0, 0.12]]
@@ -211,6 +293,30 @@ figures:
   fig20: {}
   fig21: {}
 
+# The L2-gain check (issue 12, A-L2-1..8): every design's empirical gain on the simulated arm
+# (and the Markov design's on its MJLS) beside its certified gamma. The estimator's budget
+# (horizon, levels, iterations) sets its cost: python benchmarks/l2gain.py.
+l2gain:
+  estimator: {iterations: 1, linear_iterations: 30, rtol: 1.0e-6, chirp_band_hz: [0.05, 20.0]}
+  arm:
+    horizon_s: 2.0                    # disturbance on [0, 2) s of each phase's scenario
+    tail_s: 0.5
+    markov_horizon_s: 4.5             # VII-C: the fault at 4 s is inside the horizon
+    markov_tail_s: 0.5
+    amplitudes_Nm: [0.003, 0.03, 0.3] # RMS disturbance torque levels (VI-A's peak ~0.05 N m)
+    jacobian_step_s: 0.1              # Jacobians every 0.1 s, interpolated in between
+    jacobian_dense_s: 0.1
+    fd_step: 1.0e-6
+    diagnose: {refine: 5, brake_stiffness_factor: 100.0, brake_lag_factor: 0.025}
+  mjls: {horizon_steps: 250, tail_steps: 50, initial_mode: 1}
+
 compare:
   reference_dir: data/reference   # transcribed paper numbers, claims, explanations
   rel_tol: 0.10        # a reproduced number "matches" within 10 % of the paper's (A-CMP-11)
+  energy_method: left  # Table IV's integral: left Riemann sum, exact for the ZOH torque (A-CMP-1)
+  claim_params: {}     # overrides of claim parameters of data/reference/claims.csv (by claim id)
+
+# The sensitivity study of the unstated choices (snakemake --cores 2 sensitivity).
+sensitivity:
+  registry: docs/choices.yaml
+  choices: all

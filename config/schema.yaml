@@ -65,6 +65,21 @@ $defs:
           disturbance-to-torque ratio), or shifted, s = t - start_s (A-EXP-1).
         enum: [absolute, shifted]
         default: absolute
+  relative_error:
+    description: >
+      A relative parameter error: uniform on [-spread, spread], or normal with standard
+      deviation spread truncated at 3 standard deviations (A-ROB-1).
+    type: object
+    additionalProperties: false
+    required: [distribution, spread]
+    properties:
+      distribution:
+        description: uniform or normal.
+        enum: [uniform, normal]
+      spread:
+        description: Half-width (uniform) or standard deviation (normal), as a fraction of the nominal value.
+        type: number
+        minimum: 0
   gt_phase:
     description: >
       Weights and attenuation level of the game-theory design of one phase, all diagonal
@@ -167,17 +182,19 @@ $defs:
         properties:
           mode:
             description: >
-              zero: dq = 0 on the non-scheduled joints (the paper's LMI count, no certificate
-              for the Coriolis terms); vertices: the LMIs at every vertex of the velocity box
-              (A-QLPV-3).
+              vertices: the LMIs at every vertex of the velocity box (exact, A is affine in
+              dq; the stored, certified designs); zero: dq = 0 on the non-scheduled joints
+              (the paper's LMI count, no certificate for the Coriolis terms; always made as
+              the zero_velocity variant) (A-QLPV-3).
             enum: [zero, vertices]
-            default: zero
+            default: vertices
           bound_deg_s:
             $ref: "#/$defs/vec3"
             description: >
               Velocity box |dq_j| <= bound per joint, deg/s, used by the vertices mode and by
-              the velocity-box certificate (A-QLPV-3, A-QLPV-11).
-            default: [50.0, 50.0, 50.0]
+              the velocity-box certificate; 60 covers the largest |dq| of the runs, 53.7
+              deg/s, with a margin (A-QLPV-3, A-QLPV-11).
+            default: [60.0, 60.0, 60.0]
       design_q_deg:
         $ref: "#/$defs/vec3"
         description: >
@@ -239,12 +256,42 @@ $defs:
         default: 0.005
       solver_options:
         description: >
-          Options handed to the SDP solver through cvxpy, per solver; only those of
-          quasi_lpv.solver are used (A-QLPV-10).
+          Options handed to the LMI solver, per solver; only those of quasi_lpv.solver are
+          used (CLARABEL_DIRECT takes those of CLARABEL) (A-QLPV-10, A-QLPV-13).
         type: object
         additionalProperties: false
         default: {}
         properties:
+          SCHUR_IPM:
+            description: >
+              Settings of the project's homogeneous self-dual interior-point method on the
+              structured Schur complement (replicate.controllers.hsd_ipm; A-QLPV-13). The
+              residuals and gaps are defined as Clarabel's.
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              tol_gap_abs:
+                $ref: "#/$defs/positive"
+                description: Absolute duality-gap tolerance |pcost - dcost|.
+                default: 1.0e-6
+              tol_gap_rel:
+                $ref: "#/$defs/positive"
+                description: Relative duality-gap tolerance, |pcost - dcost| / max(1, min(|pcost|, |dcost|)).
+                default: 1.0e-6
+              tol_feas:
+                $ref: "#/$defs/positive"
+                description: Primal and dual residual tolerance (infinity norms, relative to the data and iterate norms).
+                default: 1.0e-7
+              tol_infeas:
+                $ref: "#/$defs/positive"
+                description: Tolerance of an infeasibility certificate, ||G'z|| <= tol (-h'z) or ||Gx + s|| <= tol (-c'x).
+                default: 1.0e-8
+              max_iter:
+                description: Iteration limit of the interior-point method.
+                type: integer
+                minimum: 1
+                default: 100
           CLARABEL:
             description: >
               Clarabel settings; further Clarabel settings may be added. Clarabel's own 1e-8
@@ -419,6 +466,287 @@ properties:
         $ref: "#/$defs/positive"
         description: Time constant of the engagement s(t) = 1 - exp(-(t - t_on) / lag_s), s.
         default: 0.02
+  robustness:
+    description: >
+      The plant family and the sensor/actuator effects of the robustness study (issue 11;
+      A-ROB-1..12). Used only by the batched simulator (replicate.batch); the paper-figure
+      runs keep the plant of the plant section. Each item has its own switch.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      parametric:
+        description: >
+          Relative error per link of m, I, lc and F of Table I, drawn independently per
+          plant and link (A-ROB-1). The controllers keep the nominal model.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled:
+            description: Draw the parametric errors (false - every plant has Table I's m, I, lc, F).
+            type: boolean
+            default: true
+          m:
+            $ref: "#/$defs/relative_error"
+            description: Relative error of the link masses m_i.
+            default: {distribution: uniform, spread: 0.1}
+          I:
+            $ref: "#/$defs/relative_error"
+            description: Relative error of the link inertias I_i.
+            default: {distribution: uniform, spread: 0.2}
+          lc:
+            $ref: "#/$defs/relative_error"
+            description: Relative error of the centre-of-mass distances lc_i.
+            default: {distribution: uniform, spread: 0.1}
+          F:
+            $ref: "#/$defs/relative_error"
+            description: Relative error of the viscous friction coefficients F_i.
+            default: {distribution: uniform, spread: 0.3}
+      payload:
+        description: A point mass at the tip of link 3, uniform in [low_kg, high_kg] per plant (A-ROB-2).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled:
+            description: Add the payload (false - no payload).
+            type: boolean
+            default: true
+          low_kg:
+            description: Lower end of the payload range, kg.
+            type: number
+            minimum: 0
+            default: 0.0
+          high_kg:
+            description: Upper end of the payload range, kg.
+            type: number
+            minimum: 0
+            default: 0.1
+      coulomb:
+        description: >
+          Coulomb (dry) friction per joint, tau_c,j = Fc_j tanh(dq_j / v_s), with Fc_j
+          uniform in [low_Nm_j, high_Nm_j] per plant (A-ROB-3).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled:
+            description: Add the Coulomb friction (false - viscous friction only, as Table I).
+            type: boolean
+            default: true
+          low_Nm:
+            $ref: "#/$defs/vec3"
+            description: Lower end of Fc_j per joint, N m.
+            default: [0.0, 0.0, 0.0]
+          high_Nm:
+            $ref: "#/$defs/vec3"
+            description: Upper end of Fc_j per joint, N m.
+            default: [0.02, 0.02, 0.02]
+          smoothing_deg_s:
+            $ref: "#/$defs/positive"
+            description: Velocity scale v_s of the smooth sign tanh(dq / v_s), deg/s.
+            default: 0.3
+      actuator:
+        description: >
+          Actuator limits from the paper's V = alpha tau (alpha = 4.4 V/N m) and the
+          Servo-To-Go analog output of +-10 V: |tau| <= voltage_limit_V / alpha_V_per_Nm
+          = 2.27 N m (A-ROB-4).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled:
+            description: Saturate the torque (false - torques applied as computed; the limit still defines the saturated_s metric).
+            type: boolean
+            default: true
+          alpha_V_per_Nm:
+            $ref: "#/$defs/positive"
+            description: Motor constant alpha of V = alpha tau, V/(N m) (Section VI).
+            default: 4.4
+          voltage_limit_V:
+            $ref: "#/$defs/positive"
+            description: Range of the analog output, +-V.
+            default: 10.0
+      dac:
+        description: Quantization of the analog output over +-voltage_limit_V (A-ROB-5).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled:
+            description: Quantize the output voltage (false - continuous output).
+            type: boolean
+            default: true
+          bits:
+            description: Resolution of the D/A converter, bits (not stated in the paper).
+            type: integer
+            minimum: 1
+            default: 13
+      encoder:
+        description: Quantization of the joint positions by the encoders (A-ROB-6).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled:
+            description: Quantize the measured positions (false - exact positions).
+            type: boolean
+            default: true
+          counts_per_rev:
+            description: >
+              Encoder counts per joint revolution after quadrature decoding (not stated in
+              the paper; plausible range 4000-100000).
+            type: integer
+            minimum: 1
+            default: 4000
+      velocity:
+        description: >
+          How the controllers get the joint velocities (A-ROB-7): exact (the true
+          velocity), difference (backward difference of the measured positions over Ts) or
+          filtered (that difference through a first-order low-pass filter).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          estimator:
+            description: exact, difference or filtered.
+            enum: [exact, difference, filtered]
+            default: filtered
+          cutoff_hz:
+            $ref: "#/$defs/positive"
+            description: Cut-off frequency of the filter, Hz (estimator filtered).
+            default: 20.0
+      noise:
+        description: >
+          Gaussian noise added to the measured positions before the quantization, one
+          independent stream per plant (A-ROB-9).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled:
+            description: Add the noise (false - an encoder's only error is its quantization).
+            type: boolean
+            default: false
+          std_counts:
+            description: Standard deviation of the noise, in encoder counts.
+            type: number
+            minimum: 0
+            default: 0.5
+      delay:
+        description: Computation delay between the measurement and the output (A-ROB-10).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          enabled:
+            description: Delay the output (false - the torque acts at the sample it is computed from).
+            type: boolean
+            default: true
+          samples:
+            description: Delay in control samples (the torque of sample k acts from sample k + samples).
+            type: integer
+            minimum: 0
+            default: 1
+      divergence:
+        description: >
+          When a plant counts as diverged (A-ROB-11): its run stops there and is flagged with
+          the time and the joint; the other plants go on.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          max_speed_deg_s:
+            $ref: "#/$defs/positive"
+            description: A joint faster than this, deg/s.
+            default: 1000.0
+          max_error_deg:
+            $ref: "#/$defs/positive"
+            description: A joint farther than this from its reference, deg.
+            default: 180.0
+      settling_band_deg:
+        $ref: "#/$defs/positive"
+        description: Band of the settling_time_s metric, deg (A-ROB-12; the pinned runs' 1 deg).
+        default: 1.0
+      study:
+        description: >
+          The Monte Carlo study (replicate.robustness, A-ROB-14, -15): every run of Sections
+          VI-VII on `plants` sampled plants, sharded into jobs of `shard_size` plants (Snakemake
+          scatter/gather); the main study uses the items above as configured, each item study
+          the same plants with only its items on.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          plants:
+            description: Number of sampled plants (the default run's study is modest; 1e4-1e5 on a cluster, README).
+            type: integer
+            minimum: 1
+            default: 64
+          shard_size:
+            description: Plants per shard job; the shard count is ceil(plants / shard_size). Results do not depend on it.
+            type: integer
+            minimum: 1
+            default: 64
+          item_plants:
+            description: Each item study runs the first item_plants plants of the main study (a deterministic one, one plant).
+            type: integer
+            minimum: 1
+            default: 16
+          seed:
+            description: Seed of the plant draws (replicate.plant.sample_plants, A-ROB-8).
+            type: integer
+            minimum: 0
+            default: 20040601
+          band_plants:
+            description: The first band_plants plants of the main study are kept for the band figure of the VI-C runs (0 - no band).
+            type: integer
+            minimum: 0
+            default: 64
+          item_studies:
+            description: >
+              Study name -> the items kept on (as configured above); every other item is
+              switched off (velocity - the exact velocity). A study without a random item
+              (parametric, payload, coulomb, noise) is deterministic and runs on one plant.
+            type: object
+            default:
+              parametric: [parametric, payload]
+              friction: [coulomb]
+              sensors_actuators: [actuator, dac, encoder, velocity, noise, delay]
+            additionalProperties:
+              type: array
+              minItems: 1
+              uniqueItems: true
+              items:
+                enum: [parametric, payload, coulomb, actuator, dac, encoder, velocity, noise, delay]
+      summary:
+        description: How the report summarizes the study (A-ROB-16); changing it reruns only the report.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          confidence:
+            description: Confidence level of the Wilson interval of the fraction of plants where a claim holds.
+            type: number
+            exclusiveMinimum: 0
+            exclusiveMaximum: 1
+            default: 0.95
+          range_pct:
+            description: Lower and upper percentiles of the range given beside each number's median.
+            type: array
+            minItems: 2
+            maxItems: 2
+            items: {description: "A percentile, 0-100.", type: number, minimum: 0, maximum: 100}
+            default: [5.0, 95.0]
+          unchanged_fraction:
+            description: >
+              A conclusion is "unchanged" by plant error when the lower Wilson bound of the
+              fraction of plants that keep its nominal verdict is at least this.
+            type: number
+            exclusiveMinimum: 0.5
+            maximum: 1
+            default: 0.9
   seed:
     description: >
       Seed of every random check (the quasi-LPV certificate's random points; A-QLPV-11,
@@ -599,9 +927,13 @@ properties:
     required: [AAA, APA_u, APA_l]
     properties:
       solver:
-        description: SDP solver used through cvxpy by every phase (A-QLPV-10).
-        enum: [CLARABEL, SCS]
-        default: CLARABEL
+        description: >
+          LMI solver route of every phase (A-QLPV-10, A-QLPV-13): SCHUR_IPM (the project's
+          interior-point method on the structured Schur complement), CLARABEL or SCS through
+          cvxpy, or CLARABEL_DIRECT (Clarabel on the conic problem assembled with
+          scipy.sparse, without cvxpy).
+        enum: [SCHUR_IPM, CLARABEL, CLARABEL_DIRECT, SCS]
+        default: SCHUR_IPM
       AAA:
         $ref: "#/$defs/lpv_phase"
         description: Fully actuated design, rho = [q~2, q~3] (Section VI-A).
@@ -683,6 +1015,106 @@ properties:
           diagonal of the joints outside q_c (toolbox data), zero puts 0 there (A-MJ-3).
         enum: [hold, zero]
         default: hold
+      sign:
+        description: >
+          consistent: e = q - q^d with tau = u - K_P e - K_D de, the reading under which the
+          printed PD gains stabilize; printed: the printed +M^-1 K_P of A~ taken literally,
+          i.e. the design model is A + B [K_P K_D] and the controller applies
+          tau = u + [K_P K_D] e (A-MJ-1).
+        enum: [consistent, printed]
+        default: consistent
+      disturbance_scale:
+        $ref: "#/$defs/positive"
+        description: >
+          Scale s of the disturbance input, W = s B (eq. (36) has W = B; A-MJ-5). gamma_min
+          is proportional to s with the same controller.
+        default: 1.0
+      design_parameters:
+        description: >
+          CSV of the arm parameters of the design model, relative to the workflow root
+          (Table I by default; the toolbox reading uses data/uarm2_parameters_toolbox.csv,
+          A-MJ-11). The simulated plant is always model.parameters.
+        type: string
+        default: data/uarm2_parameters.csv
+      reading:
+        description: >
+          The reading (a name of markov.readings) whose gains are the default Markov gains,
+          results/gains/markov/uarm2.parquet, used by the VII-C run and Figs. 18-21 (A-MJ-12).
+        type: string
+        default: paper
+      readings:
+        description: >
+          Named readings of the Markov design, each a set of overrides of the settings above
+          (absent keys: the base value). The default reading (markov.reading) is stored at
+          results/gains/markov/uarm2.parquet, every other one at
+          results/gains/markov/uarm2_<reading>.parquet, with its VII-C run under
+          results/markov_readings/<reading>/ and one row in results/tables/markov_readings.csv
+          (A-MJ-12).
+        type: object
+        propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
+        minProperties: 1
+        additionalProperties:
+          description: >
+            One reading: a description and the settings it overrides (no defaults here: an
+            absent key keeps the base value of markov).
+          type: object
+          additionalProperties: false
+          required: [description]
+          properties:
+            description:
+              description: What the reading is, in one sentence (shown in the readings table).
+              type: string
+            sign:
+              description: As markov.sign.
+              enum: [consistent, printed]
+            pd_discretization:
+              description: As markov.pd_discretization.
+              enum: [sampled, continuous]
+            performance_output:
+              description: As markov.performance_output.
+              enum: [torque, input]
+            padding:
+              description: As markov.padding.
+              enum: [hold, zero]
+            disturbance_scale:
+              $ref: "#/$defs/positive"
+              description: As markov.disturbance_scale.
+            design_parameters:
+              description: As markov.design_parameters.
+              type: string
+            pd_gains:
+              description: As markov.pd_gains (all three phases).
+              type: object
+              additionalProperties: false
+              required: [AAA, APA_u, APA_l]
+              properties:
+                AAA: {$ref: "#/$defs/pd_pair", description: As markov.pd_gains.AAA.}
+                APA_u: {$ref: "#/$defs/pd_pair", description: As markov.pd_gains.APA_u.}
+                APA_l: {$ref: "#/$defs/pd_pair", description: As markov.pd_gains.APA_l.}
+        default:
+          paper:
+            description: The paper's conventions as read by this project (A-MJ-1..10).
+      gamma_account:
+        description: >
+          Settings of the account of the paper's gamma = 10 in the readings table (A-MJ-5):
+          the W scale factor 10 / gamma_min of each reading is compared with the constants
+          of the setup.
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          motor_constant_V_per_Nm:
+            $ref: "#/$defs/positive"
+            description: >
+              The motor model V = alpha tau of Section VI, alpha = 4.4 V/N m: a candidate
+              scale of the disturbance (w in volts).
+            default: 4.4
+          match_rtol:
+            $ref: "#/$defs/positive"
+            description: >
+              A constant explains a reading's scale factor when it lies within this relative
+              distance of it.
+            default: 0.05
       pd_gains:
         description: Preliminary PD gains of each configuration, phase-specific, no defaults (Section VII-C; A-MJ-1).
         type: object
@@ -768,6 +1200,162 @@ properties:
             $ref: "#/$defs/positive"
             description: Height of Fig. 18, inches.
             default: 4.6
+  sensitivity:
+    description: >
+      The one-at-a-time sensitivity study of the unstated choices (issue 14; `snakemake
+      --cores 2 sensitivity`, not part of the default run).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      registry:
+        description: >
+          The registry of the choices that can vary, their alternatives and the reasons for
+          the ranges (docs/choices.yaml, beside the assumptions register), relative to the
+          workflow root.
+        type: string
+        default: docs/choices.yaml
+      choices:
+        description: >
+          Which choices of the registry to vary: "all", or a list of their ids.
+        oneOf:
+          - {const: all}
+          - {type: array, items: {type: string}, minItems: 1}
+        default: all
+  l2gain:
+    description: >
+      The L2-gain check of every design on the simulated arm and of the Markov design on its
+      MJLS (issue 12; results/tables/l2_gain.csv, A-L2-1..8). The estimator's budget: the
+      horizon, the levels and the iterations set its cost (benchmarks/l2gain.py).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      estimator:
+        description: The search for the worst disturbance, shared by every design (A-L2-6).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          iterations:
+            description: >
+              Power-iteration steps (adjoint run + forward run) at the largest disturbance
+              level, from the small-signal direction (the smaller levels run that direction
+              only); 0 = only that direction and the floors.
+            type: integer
+            minimum: 0
+            default: 1
+          linear_iterations:
+            description: >
+              Forward/adjoint products of the Lanczos-accelerated power iteration on the
+              linearization along the undisturbed run (the small-signal direction).
+            type: integer
+            minimum: 1
+            default: 30
+          rtol:
+            description: A power iteration stops when its ratio changes by less than this (relative).
+            type: number
+            exclusiveMinimum: 0
+            default: 1.0e-6
+          chirp_band_hz:
+            $ref: "#/$defs/vec2"
+            description: Frequency band [low, high] of the chirp floor, Hz (logarithmic sweep).
+            default: [0.05, 20.0]
+      arm:
+        description: The designs on the simulated arm (the project's simulator, A-L2-4, A-L2-6).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          horizon_s:
+            $ref: "#/$defs/positive"
+            description: >
+              Duration of the disturbance of a game-theory or quasi-LPV check, s, from the
+              start of its scenario (rounded to whole samples of simulation.Ts).
+            default: 2.0
+          tail_s:
+            description: Time the output is recorded after the disturbance ends, s (>= 0).
+            type: number
+            minimum: 0
+            default: 0.5
+          markov_horizon_s:
+            $ref: "#/$defs/positive"
+            description: >
+              Duration of the disturbance of the Markovian check on the arm (the VII-C run,
+              fault at experiments.markov_fault.fault_time_s), s (rounded to whole samples
+              of markov.Ts).
+            default: 4.5
+          markov_tail_s:
+            description: Time the Markovian check records the output after the disturbance, s.
+            type: number
+            minimum: 0
+            default: 0.5
+          amplitudes_Nm:
+            description: >
+              Disturbance levels, as the RMS joint torque (N m) over the horizon of the
+              small-signal worst direction along the undisturbed run: increasing, > 0. The
+              paper's VI-A disturbance peaks at about 0.05 N m (A-EXP-1).
+            type: array
+            items: {type: number, exclusiveMinimum: 0, description: One RMS torque level, N m.}
+            minItems: 1
+            default: [0.003, 0.03, 0.3]
+          jacobian_step_s:
+            $ref: "#/$defs/positive"
+            description: >
+              Jacobians of the one-period map are taken every jacobian_step_s (rounded to
+              samples) and interpolated in between, s.
+            default: 0.1
+          jacobian_dense_s:
+            description: Jacobians at every sample for this long after a phase starts (brakes engage), s.
+            type: number
+            minimum: 0
+            default: 0.1
+          fd_step:
+            $ref: "#/$defs/positive"
+            description: Relative step of the finite differences of the one-period map.
+            default: 1.0e-6
+          diagnose:
+            description: >
+              The computations that explain a violated certificate (A-L2-8): the sampling
+              and, for a phase with a locked joint, the brake.
+            type: object
+            additionalProperties: false
+            default: {}
+            properties:
+              refine:
+                description: The small-signal estimate again with the controller sampled this many times faster.
+                type: integer
+                minimum: 2
+                default: 5
+              brake_stiffness_factor:
+                $ref: "#/$defs/positive"
+                description: The small-signal estimate again with the brake stiffness times this.
+                default: 100.0
+              brake_lag_factor:
+                $ref: "#/$defs/positive"
+                description: The same estimate with the brake's pressure lag times this (with the stiffness factor).
+                default: 0.025
+      mjls:
+        description: The Markov design on its 24-mode MJLS (A-L2-7).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          horizon_steps:
+            description: Samples (of markov.Ts) the deterministic disturbance acts on.
+            type: integer
+            minimum: 1
+            default: 250
+          tail_steps:
+            description: Samples the output is recorded after the disturbance ends.
+            type: integer
+            minimum: 0
+            default: 50
+          initial_mode:
+            description: Initial mode of the chain (1..24; the paper starts at operation point 1, VII-C).
+            type: integer
+            minimum: 1
+            default: 1
   compare:
     description: Comparison with the paper's numbers and claims (results/comparison.md; A-CMP-1..13).
     type: object
@@ -788,3 +1376,21 @@ properties:
         exclusiveMinimum: 0
         exclusiveMaximum: 1
         default: 0.10
+      energy_method:
+        description: >
+          Integration rule of the energy of Table IV and of the energy claim (A-CMP-1):
+          left = left Riemann sum over the control samples (exact for the zero-order-hold
+          torque), trapezoid = trapezoidal rule.
+        enum: [left, trapezoid]
+        default: left
+      claim_params:
+        description: >
+          Overrides of the parameters of claims (data/reference/claims.csv column params),
+          by claim id, e.g. {C-VIA-1: {band_deg: 1.0}} or {C-VIC-1: {verdict: {value: 4.0}}};
+          nested mappings are merged into the claim's params. Empty: the claims as
+          transcribed (A-CMP-3..10; the sensitivity study varies them).
+        type: object
+        default: {}
+        additionalProperties:
+          description: The parameter overrides of one claim (by parameter name).
+          type: object

@@ -47,6 +47,14 @@ def arm():
 
 
 @pytest.fixture(scope="session")
+def fresh_copy(tmp_path_factory) -> Path:
+    """A copy of the workflow with no results (for dry runs only; run no job in it)."""
+    from tests.workspace import copy_workflow
+
+    return copy_workflow(ROOT, tmp_path_factory.mktemp("fresh") / "repo")
+
+
+@pytest.fixture(scope="session")
 def clean_run(tmp_path_factory) -> Path:
     """One complete clean run of ``snakemake --cores 2`` in a copy of the workflow and its
     package (shared by the workflow, report and regression tests; do not modify it)."""

@@ -65,6 +65,13 @@ def arm_result(synthesis):
     return synthesis.design[1]
 
 
+@pytest.fixture(scope="module")
+def arm_lmi(markov_model):
+    """The LMI optimum of the arm's design (independent oracle; the mode symmetry halves
+    it, about 3 s)."""
+    return lmi_synthesis(markov_model.system, symmetries=[mk.mode_symmetry()])
+
+
 def _synth_markov(root, out, params, transition=None, arm_file=None):
     return cli.main(["synth-markov", "--params", json.dumps(params),
                      "--transition", str(transition or root / TRANSITION_FILE),
@@ -241,15 +248,18 @@ def test_parameters_enter_the_model(markov_cfg, transition, arm, markov_model):
 
 
 # --- the arm design ---------------------------------------------------------------------------
-def test_arm_synthesis(markov_model, synthesis, arm_result, markov_cfg):
+def test_arm_synthesis(markov_model, synthesis, arm_result, markov_cfg, arm_lmi):
     assert isinstance(synthesis, SynthesisResult)
     assert (synthesis.controller, synthesis.phase) == ("markovian", "all")
     assert synthesis.gamma == arm_result.gamma == synthesis.gains["gamma"]
     res = arm_result
     assert res.info.status == "optimal" and synthesis.info is res.info
-    # gamma >= 1: tau is in z and w enters where tau does, so at DC |tau| = |w|
-    assert 1.0 < res.gamma < 1.2
+    # the bisection brackets the LMI optimum (the oracle), within the bisection tolerance
     lo = res.info.extra["gamma_lower"]
+    assert arm_lmi["status"] == "optimal"
+    assert lo <= arm_lmi["gamma"] * (1 + 1e-4) and arm_lmi["gamma"] <= res.gamma * (1 + 1e-4)
+    # gamma >= 1: tau is in z and w enters where tau does, so at DC |tau| = |w|
+    assert res.gamma > 1.0
     assert res.gamma - lo <= markov_cfg["gamma_bisection_tol"] * res.gamma
     assert not mjls.coupled_riccati(markov_model.system, lo).feasible
     assert res.rho_L < 1 and res.cond_i_margin > 0
@@ -274,13 +284,29 @@ def test_arm_closed_loop_norm_by_lmi(markov_model, arm_result):
     assert arm_result.info.extra["gamma_lower"] < cl["gamma"] <= arm_result.gamma * (1 + 1e-5)
 
 
+def test_arm_radii(synthesis, arm_result, markov_model):
+    """The stored radii: the actual closed loop A + B F, the PD alone and condition iii)'s
+    operator (worst-case disturbance) are three different numbers."""
+    s, meta = markov_model.system, synthesis.metadata
+    assert meta["rho_closed_loop"] == pytest.approx(
+        mjls.spectral_radius_L(s.A + s.B @ arm_result.F, s.P, method="dense"), rel=1e-6)
+    assert meta["rho_L"] == pytest.approx(
+        mjls.spectral_radius_L(s.A + s.B @ arm_result.F + s.W @ arm_result.G
+                               / arm_result.gamma, s.P, method="dense"), rel=1e-6)
+    assert meta["rho_pd_only"] == pytest.approx(
+        mjls.spectral_radius_L(s.A, s.P, method="dense"), rel=1e-6)
+    assert meta["rho_closed_loop"] < meta["rho_L"] < 1 and meta["rho_pd_only"] < 1
+    assert "worst-case disturbance" in meta["rho_L_meaning"]
+
+
 @pytest.mark.slow
-def test_arm_gamma_agrees_with_lmi_synthesis(markov_model, arm_result):
-    """The LMI synthesis on the 24 modes (about 20 s): the oracle of the arm's gamma."""
-    lmi = lmi_synthesis(markov_model.system)
-    assert lmi["feasible"], lmi["status"]
-    lo, hi = arm_result.info.extra["gamma_lower"], arm_result.gamma
-    assert lo <= lmi["gamma"] * (1 + 1e-4) and lmi["gamma"] <= hi * (1 + 1e-4)
+def test_arm_lumped_lmi_agrees_with_the_full_lmi(markov_model, arm_lmi):
+    """The full 24-mode LMI (about 20 s; Clarabel's clique merging off, with which it
+    reaches 'optimal'): the symmetry reduction keeps the arm's optimum."""
+    full = lmi_synthesis(markov_model.system,
+                         solver_options={"chordal_decomposition_merge_method": "none"})
+    assert full["status"] == "optimal"
+    assert full["gamma"] == pytest.approx(arm_lmi["gamma"], rel=1e-4)
 
 
 def test_singular_DtD_dead_input(markov_model, arm_result, markov_cfg):
@@ -361,7 +387,9 @@ def test_check_params_has_no_defaults(config, key):
 
 def test_required_keys_are_the_config_slice(config):
     assert set(mk.REQUIRED_KEYS) <= set(config["markov"])
-    assert set(config["markov"]) - set(mk.REQUIRED_KEYS) == {"transition"}  # read by the rule
+    # read by the rules and replicate.markov_readings, not by the design
+    assert set(config["markov"]) - set(mk.REQUIRED_KEYS) == {
+        "transition", "design_parameters", "readings", "gamma_account"}
 
 
 # --- stored gains, controller, command ------------------------------------------------------

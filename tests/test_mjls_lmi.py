@@ -8,10 +8,19 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from replicate.controllers import mjls
-from replicate.controllers.mjls_lmi import lmi_closed_loop_norm, lmi_synthesis
+from replicate.controllers.base import SynthesisError
+from replicate.controllers.mjls_lmi import (
+    LMIInaccurateError,
+    bounded_real_margin,
+    check_symmetry,
+    lmi_closed_loop_norm,
+    lmi_synthesis,
+    lump,
+)
 from tests.test_mjls import random_mjls, scalar_mjls
 
 
@@ -73,3 +82,92 @@ def test_riccati_gamma_agrees_with_lmi_on_random_mjls(seed, cross):
     assert cl_lmi["gamma"] is not None
     assert cl_lmi["gamma"] <= g_lmi * (1 + 1e-3)
 
+
+
+# --- symmetry reduction, after-check of inaccurate results ---------------------------------
+def _doubled(seed=5):
+    """A random 2-mode MJLS with each mode duplicated (4 modes) and a chain that treats the
+    copies alike: the swap of the copies is a symmetry."""
+    s = random_mjls(seed=seed, N=2, cross=True)
+    idx = [0, 0, 1, 1]
+    P = np.array([[0.3, 0.2, 0.4, 0.1], [0.2, 0.3, 0.1, 0.4],
+                  [0.25, 0.05, 0.5, 0.2], [0.05, 0.25, 0.2, 0.5]])
+    return mjls.MJLS(A=s.A[idx], B=s.B[idx], W=s.W[idx], C=s.C[idx], D=s.D[idx], P=P)
+
+
+def test_lumped_lmi_equals_the_full_lmi():
+    """The symmetry reduction keeps the optimum (the full LMI is the oracle)."""
+    s = _doubled()
+    swap = [1, 0, 3, 2]
+    full = lmi_synthesis(s)
+    red = lmi_synthesis(s, symmetries=[swap])
+    assert full["feasible"] and red["feasible"] and red["modes_solved"] == 2
+    assert red["gamma"] == pytest.approx(full["gamma"], rel=1e-5)
+    # the expanded gain is the same on both copies and achieves the optimum on the full MJLS
+    np.testing.assert_allclose(red["F"][0], red["F"][1], atol=1e-12)
+    cl = lmi_closed_loop_norm(s, red["F"])
+    assert cl["gamma"] <= red["gamma"] * (1 + 1e-4)
+    small, orbit = lump(s, [swap])
+    assert orbit.tolist() == [0, 0, 1, 1]
+    np.testing.assert_allclose(small.P, [[0.5, 0.5], [0.3, 0.7]], atol=1e-15)
+
+
+def test_check_symmetry_rejects_what_is_not_one():
+    s = _doubled()
+    with pytest.raises(ValueError, match="mode 1 and mode 3 have different A"):
+        check_symmetry(s, [2, 3, 0, 1])
+    P = s.P.copy()
+    P[0] = [0.4, 0.1, 0.4, 0.1]
+    bad = mjls.MJLS(A=s.A, B=s.B, W=s.W, C=s.C, D=s.D, P=P)
+    with pytest.raises(ValueError, match="transition matrix is not invariant"):
+        check_symmetry(bad, [1, 0, 3, 2])
+    with pytest.raises(ValueError, match="not a permutation"):
+        check_symmetry(s, [0, 0, 1, 2])
+
+
+def test_bounded_real_margin_is_the_closed_loop_norm_test():
+    """Positive above the closed-loop norm with the LMI's certificate, negative below it
+    for any P (scalar closed form: sqrt(1 + f^2) / (1 - |a + f|))."""
+    s = scalar_mjls(1.2)
+    f = -0.7
+    norm = math.sqrt(1 + f * f) / (1 - abs(1.2 + f))
+    res = lmi_synthesis(s, gamma=norm * 1.01)
+    assert res["feasible"] and res["margin"] > 0
+    for p in (0.5, 2.0, 10.0, 100.0):
+        assert bounded_real_margin(s, [[[f]]], [[[p]]], norm * 0.99) < 0
+
+
+def test_inaccurate_result_is_checked_and_rejected(monkeypatch):
+    """A solution the solver calls ``optimal_inaccurate`` is kept only if its certificate
+    passes the numpy check; a corrupted one raises LMIInaccurateError."""
+    import replicate.controllers.mjls_lmi as ml
+
+    s = random_mjls(seed=3)
+    real = ml._solve_quietly
+
+    def inaccurate(corrupt):
+        def solve(prob, solver, options=None):
+            real(prob, solver, options)
+            x = prob.variables()[0]
+            if corrupt:
+                x.value = x.value * np.where(np.arange(x.size) == x.size - 1, 0.5, 1.0)
+            prob._status = "optimal_inaccurate"
+        return solve
+
+    monkeypatch.setattr(ml, "_solve_quietly", inaccurate(False))
+    ok = ml.lmi_synthesis(s)
+    assert ok["status"] == "optimal_inaccurate" and ok["margin"] > 0
+    monkeypatch.setattr(ml, "_solve_quietly", inaccurate(True))  # gamma^2 halved
+    with pytest.raises(LMIInaccurateError, match="optimal_inaccurate.*bounded-real check"):
+        ml.lmi_synthesis(s)
+    assert issubclass(LMIInaccurateError, SynthesisError)
+
+
+def test_gamma_is_proportional_to_the_disturbance_scale():
+    """W -> s W scales gamma_min by s with the same controller (the W-scale account)."""
+    s = random_mjls(seed=6)
+    base = mjls.synthesize(s, gamma_tol=1e-4)
+    scaled = mjls.synthesize(mjls.MJLS(A=s.A, B=s.B, W=7.0 * s.W, C=s.C, D=s.D, P=s.P),
+                             gamma_tol=1e-4)
+    assert scaled.gamma == pytest.approx(7.0 * base.gamma, rel=2e-4)
+    np.testing.assert_allclose(scaled.F, base.F, rtol=1e-2, atol=1e-3)

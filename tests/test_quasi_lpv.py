@@ -29,6 +29,9 @@ SEED = 20040601
 ARM = arm.nominal_parameters()  # Table I
 ARM_FILE = ROOT / "data" / "uarm2_parameters.csv"
 CLARABEL = CONFIG["quasi_lpv"]["AAA"]["solver_options"]["CLARABEL"]
+SCHUR = CONFIG["quasi_lpv"]["AAA"]["solver_options"]["SCHUR_IPM"]
+SOLVER_OPTIONS = {"SCHUR_IPM": SCHUR, "CLARABEL": CLARABEL, "CLARABEL_DIRECT": CLARABEL,
+                  "SCS": CONFIG["quasi_lpv"]["AAA"]["solver_options"]["SCS"]}
 
 
 def phase_params(phase: str, **over) -> dict:
@@ -75,7 +78,8 @@ def riccati_gamma(A, B1, B2, C1, lo=1e-2, hi=1e2, tol=1e-9):
 
 
 # ------------------------------------------------------------------ LMI assembly
-def test_lmi_optimum_matches_hinf_riccati_bound():
+@pytest.mark.parametrize("solver", ["SCHUR_IPM", "CLARABEL"])
+def test_lmi_optimum_matches_hinf_riccati_bound(solver):
     """Constant A, constant X, no rate term: min gamma of LMI (12) = H-inf ARE bound."""
     A = np.array([[0.0, 1.0], [-1.0, -0.2]])
     B1 = np.array([[1.0], [0.5]])
@@ -83,9 +87,9 @@ def test_lmi_optimum_matches_hinf_riccati_bound():
     C1 = np.eye(2)
     g_are = riccati_gamma(A, B1, B2, C1)
     m = lti_model(A, B1, B2, C1)
-    res = xn_iteration.xn_synthesis(m, lmi.grid_points(m.box, 2), x_min=1e-9, xn_iterations=0,
-                           margin=0.0, backoff=0.01,
-                           options=CLARABEL)
+    res = xn_iteration.xn_synthesis(m, lmi.grid_points(m.box, 2), x_min=1e-6, xn_iterations=0,
+                                    margin=0.0, backoff=0.01, solver=solver,
+                                    options=SOLVER_OPTIONS[solver])
     assert 1.0 < g_are < 10.0
     assert res.gamma_opt == pytest.approx(g_are, rel=2e-4)
     # the centred solution is a certificate of (12) at the backed-off level, and its gain
@@ -106,18 +110,20 @@ def test_literal_reading_infimum_is_one_only_with_unbounded_gain():
     gammas = []
     for k_max in (5.0, 50.0, 5000.0):
         r = xn_iteration.xn_synthesis(m, grid, x_min=1.0 / k_max, xn_iterations=0, centre=False,
-                             options=CLARABEL)
+                                      options=SCHUR)
         gammas.append(r.gamma)
     assert gammas[0] > gammas[1] > gammas[2] > 1.0 - 1e-6
     assert gammas[2] < 1.001 and gammas[0] > 1.05
 
 
-def test_infeasible_problem_raises_synthesis_error():
+@pytest.mark.parametrize("solver", ["SCHUR_IPM", "CLARABEL", "CLARABEL_DIRECT", "SCS"])
+def test_infeasible_problem_raises_synthesis_error(solver):
     # unstable A, B2 = 0: the (1,1) block 2X of (12) cannot be negative for X >= I
     m = lti_model([[1.0]], [[1.0]], [[0.0]], [[1.0]])
-    with pytest.raises(SynthesisError, match="infeasible"):
+    with pytest.raises(SynthesisError, match=rf"solver {solver} returned status "
+                                             r"'[a-z_]*infeasible"):
         xn_iteration.xn_synthesis(m, lmi.grid_points(m.box, 2), x_min=1.0, xn_iterations=0,
-                         centre=False)
+                                  centre=False, solver=solver, options=SOLVER_OPTIONS[solver])
 
 
 # ------------------------------------------------------------------ bases and N(rho)
@@ -209,7 +215,10 @@ def test_paper_design_coarse_grid(coarse_designs, phase):
     assert all(b <= a * (1 + 1e-6) for a, b in zip(xs, xs[1:], strict=False))
     assert md["sampled_data"]["stable"]
     assert all(s == "optimal" for s in md["solver_status"])
-    assert md["n_lmis"] == (4 + 1) * 9 == md["n_lmis_paper_formula"]
+    # every grid point, velocity vertex (2^free joints) and rate vertex, plus X > 0
+    vertices = {"AAA": 8, "APA_l": 2}[phase]
+    assert md["n_lmis"] == 9 * vertices * 4 + 9 and md["n_lmis_paper_formula"] == (4 + 1) * 9
+    assert md["variant"] == "certified" and md["certified_envelope"]["certified"]
     if phase == "APA_l":
         assert md["basis_dropped_duplicates"] == ["cos_rho1"] and d.result.Xc.shape[0] == 2
 
@@ -358,7 +367,7 @@ def test_cli_writes_gains_and_fails_cleanly(tmp_path, capsys):
                    "--arm", str(ARM_FILE), "--out", str(out)])
     assert rc == 0 and out.is_file()
     g, meta = read_gains(out)
-    assert meta["phase"] == "APA_l" and meta["solver"] == "CLARABEL"
+    assert meta["phase"] == "APA_l" and meta["solver"] == "SCHUR_IPM"
     assert meta["controller"] == "quasi_lpv" and meta["synthesis"]["status"] == "optimal"
     assert meta["gamma"] == pytest.approx(float(g["gamma"][0, 0]))
     assert {"X_i", "N_i", "gamma", "gamma_infimum", "rho", "A", "K", "B1", "B2",
@@ -404,3 +413,173 @@ def test_cli_writes_gains_and_fails_cleanly(tmp_path, capsys):
 def test_bad_parameters_raise_value_error(over, match):
     with pytest.raises(ValueError, match=match):
         qlpv.parse_params("APA_l", phase_params("APA_l", **over))
+
+
+# ------------------------------------------------------------------ velocity envelope
+@pytest.fixture(scope="module")
+def coarse_zero_velocity():
+    """The paper's zero-velocity AAA design (125-LMI reading) on the coarse grid."""
+    return qlpv.synthesize("AAA", phase_params("AAA", L=3), ARM, variant="zero_velocity")
+
+
+def test_zero_velocity_design_is_detected_by_the_velocity_box_certificate(
+        coarse_results, coarse_zero_velocity):
+    """Certified at dq = 0 (its own LMIs) but not over |dq| <= bound; the velocity-robust
+    design passes there, at a higher gamma."""
+    zero, cert = coarse_zero_velocity.design, coarse_results["AAA"].design
+    assert zero.spec.velocity_mode == "zero" and zero.metadata["n_lmis"] == 9 * 4 + 9
+    assert zero.certificate.passed  # LMI (12) holds where it was imposed ...
+    cv = zero.certificate_velocity
+    assert cv is not None and not cv.passed and cv.max_eig > 0.1  # ... not for a moving arm
+    env = zero.metadata["certified_envelope"]
+    assert env["velocity_mode"] == "zero" and env["velocity_range_rad_s"][0] == [0.0, 0.0]
+    assert cert.certificate_velocity is None and cert.certificate.passed  # over the box
+    assert cert.result.gamma > zero.result.gamma
+    bound = np.radians(CONFIG["quasi_lpv"]["AAA"]["velocity"]["bound_deg_s"])
+    assert cert.metadata["certified_envelope"]["velocity_range_rad_s"] == [
+        [-b, b] for b in bound.tolist()]
+    # the gains files of the two are told apart by their metadata
+    assert zero.metadata["variant"] == "zero_velocity" != cert.metadata["variant"]
+
+
+def _frozen_A(spec, rho, dq):
+    """A(rho, dq) of eq. (4)/(7) at q = design_q + rho, computed from the arm directly."""
+    part = PARTITIONS[spec.phase]
+    q, dqv = spec.design_q.copy(), np.array(dq, dtype=float)
+    for (kind, j), r in zip(spec.sched, rho, strict=True):
+        if kind == "q":
+            q[j] += r
+        else:
+            dqv[j] = r
+    rd = reduced_dynamics(part, q, dqv, ARM)
+    na = part.n_controlled
+    A = np.zeros((2 * na, 2 * na))
+    A[:na, :na] = -np.linalg.solve(rd.Mbar, rd.Cbar)
+    A[na:, :na] = np.eye(na)
+    return A
+
+
+def _random_envelope_points(spec, rng, count):
+    part = PARTITIONS[spec.phase]
+    bound = spec.velocity_bound
+    rho = spec.box[:, 0] + (spec.box[:, 1] - spec.box[:, 0]) * rng.random((count, spec.m))
+    dq = rng.uniform(-1.0, 1.0, (count, 3)) * bound
+    dq[:, list(part.locked)] = 0.0
+    return rho, dq
+
+
+def test_vertex_certificate_covers_the_velocity_box(coarse_designs):
+    """LMI (12) is affine in dq (C(q, dq) is linear in dq), so its largest eigenvalue is
+    convex in dq: at random interior velocities it never exceeds the value at the
+    vertices."""
+    d = coarse_designs["AAA"]
+    model, spec, res = d.model, d.spec, d.result
+    rng = np.random.default_rng(SEED)
+    rho, dq = _random_envelope_points(spec, rng, 40)
+    pts = model.at(rho)
+    X, dX = lmi.x_of(pts, res.Xc)
+    N = lmi.n_of(pts, res.Nc)
+    at_vertices = np.linalg.eigvalsh(lmi.lmi12(model, pts, X, dX, N, res.gamma**2))[..., -1]
+    worst_vertex = at_vertices.reshape(len(rho), -1).max(axis=1)
+    interior = []
+    for k in range(len(rho)):
+        A = _frozen_A(spec, rho[k], dq[k])
+        one = lmi.PointData(rho=rho[k:k + 1], Ahat=A[None, None], f=pts.f[k:k + 1],
+                            df=pts.df[k:k + 1], g=pts.g[k:k + 1], r=pts.r[k:k + 1])
+        F = lmi.lmi12(model, one, X[k:k + 1], dX[k:k + 1], N[k:k + 1], res.gamma**2)
+        interior.append(np.linalg.eigvalsh(F)[..., -1].max())
+    assert np.all(np.array(interior) <= worst_vertex + 1e-12)
+    assert np.all(worst_vertex < 0)
+
+
+def hinf_norm(A, B, C, rtol=1e-7):
+    """H-infinity norm of (A, B, C, 0), A Hurwitz, by bisection on the Hamiltonian
+    [[A, B B'/g^2], [-C'C, -A']] (imaginary-axis eigenvalue iff g < norm), started from a
+    frequency sweep evaluated by python-control."""
+    import control
+
+    sys = control.ss(A, B, C, np.zeros((C.shape[0], B.shape[1])))
+    w = np.concatenate([[0.0], np.logspace(-3, 3, 400)])
+    lo = max(np.linalg.svd(np.atleast_2d(sys(1j * wk)), compute_uv=False)[0] for wk in w)
+    n = A.shape[0]
+
+    def below(g):  # True if g < norm
+        H = np.block([[A, B @ B.T / g**2], [-C.T @ C, -A.T]])
+        ev = np.linalg.eigvals(H)
+        return bool(np.any(np.abs(ev.real) < 1e-9 * max(1.0, np.abs(ev).max())))
+
+    hi = 2.0 * lo
+    while below(hi):
+        hi *= 2.0
+    assert n and not below(hi)
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if below(mid) else (lo, mid)
+    return hi, lo
+
+
+@pytest.mark.parametrize("phase", ["AAA", "APA_l"])
+def test_certified_frozen_loops_have_hinf_norm_below_gamma(coarse_designs, phase):
+    """At random (q, dq) in the certified envelope (rho in the box, |dq_j| <= bound) the
+    frozen loop A(rho, dq) + N(rho) - B2 K(rho) from w (B1) to z = [C1 x; u] has an
+    H-infinity norm in [1, gamma] (1: the DC bound of the literal weights, A-QLPV-6)."""
+    d = coarse_designs[phase]
+    model, spec, res = d.model, d.spec, d.result
+    rng = np.random.default_rng(SEED + 1)
+    rho, dq = _random_envelope_points(spec, rng, 12)
+    pts = model.at(rho)
+    X, _ = lmi.x_of(pts, res.Xc)
+    N = lmi.n_of(pts, res.Nc)
+    K = model.gain(X)
+    norms = []
+    for k in range(len(rho)):
+        Acl = _frozen_A(spec, rho[k], dq[k]) + N[k] - model.B2 @ K[k]
+        assert np.linalg.eigvals(Acl).real.max() < 0
+        C = np.vstack([model.C1, -K[k]])
+        hi, lo = hinf_norm(Acl, model.B1, C)
+        assert lo <= hi <= lo * (1 + 1e-6)
+        norms.append(hi)
+    assert 1.0 - 1e-6 <= min(norms) and max(norms) <= res.gamma
+
+
+def test_controller_flags_velocities_outside_the_certified_range(coarse_results,
+                                                                 coarse_zero_velocity,
+                                                                 tmp_path):
+    """``lpv_outside_velocity``: a joint faster than the certified bound (the zero-velocity
+    design: any motion); ``lpv_outside_envelope``: that or rho outside the box."""
+    ref = ReferenceSample(np.zeros(3), np.zeros(3), np.zeros(3))
+    ctrl = qlpv.controller_from_gains(_write(coarse_results["AAA"], tmp_path / "c.parquet"),
+                                      "AAA", ARM)
+    bound = np.radians(CONFIG["quasi_lpv"]["AAA"]["velocity"]["bound_deg_s"][0])
+    cases = [  # (q, dq, outside velocity, outside envelope)
+        (np.zeros(3), np.array([0.9, -0.9, 0.5]) * bound, 0.0, 0.0),
+        (np.zeros(3), np.array([0.0, 1.05, 0.0]) * bound, 1.0, 1.0),
+        (np.radians([0.0, 40.0, 0.0]), np.zeros(3), 0.0, 1.0),  # rho outside the box
+    ]
+    for q, dq, vel, env in cases:
+        ctrl(0.0, q, dq, ref)
+        info = ctrl.info()
+        assert (info["lpv_outside_velocity"], info["lpv_outside_envelope"]) == (vel, env)
+    zero = qlpv.controller_from_gains(_write(coarse_zero_velocity, tmp_path / "z.parquet"),
+                                      "AAA", ARM)
+    zero(0.0, np.zeros(3), np.array([0.0, 1e-3, 0.0]), ref)
+    assert zero.info()["lpv_outside_velocity"] == 1.0
+    zero(0.0, np.zeros(3), np.zeros(3), ref)
+    assert zero.info()["lpv_outside_envelope"] == 0.0
+
+
+def test_zero_velocity_gamma_is_exceeded_by_frozen_loops_of_the_moving_arm(
+        coarse_zero_velocity):
+    """The paper's zero-velocity gamma is not even a frozen-time bound of the moving arm:
+    at velocities on the box the frozen loop's H-infinity norm exceeds it."""
+    d = coarse_zero_velocity.design
+    model, spec, res = d.model, d.spec, d.result
+    rng = np.random.default_rng(SEED + 2)
+    rho, dq = _random_envelope_points(spec, rng, 12)
+    dq = np.sign(dq) * spec.velocity_bound  # velocity vertices
+    pts = model.at(rho)
+    X, _ = lmi.x_of(pts, res.Xc)
+    K = model.gain(X)
+    norms = [hinf_norm(_frozen_A(spec, rho[k], dq[k]) - model.B2 @ K[k], model.B1,
+                       np.vstack([model.C1, -K[k]]))[0] for k in range(len(rho))]
+    assert max(norms) > res.gamma * 1.05

@@ -26,6 +26,8 @@ from replicate.partition import PARTITIONS
 from replicate.plant import plant_parameters
 from replicate.vocabulary import PHASES
 
+COMPARE_PARAMS = {"rel_tol": 0.1, "energy_method": "left", "claim_params": {}}
+
 ROOT = Path(__file__).resolve().parents[1]
 ARM = ROOT / "data" / "uarm2_parameters.csv"  # the --arm of every command that needs Table I
 
@@ -348,7 +350,7 @@ def test_compare_with_missing_or_malformed_reference(root, tmp_path, capsys, tab
         (ref / table).unlink()
     else:
         _edit_csv(ref / table, edit)
-    status, _, err = run_cli(["compare", "--params", json.dumps({"rel_tol": 0.1}),
+    status, _, err = run_cli(["compare", "--params", json.dumps(COMPARE_PARAMS),
                               "--reference", *sorted(ref.glob("*.csv")),
                               "--errata", root / "data" / "errata.csv",
                               "--out", tmp_path / "comparison.md",
@@ -363,7 +365,7 @@ def test_compare_with_missing_or_malformed_reference(root, tmp_path, capsys, tab
 def test_compare_control_case_succeeds(root, tmp_path, capsys):
     """With the shipped reference tables the same call works (so the cases above test
     the edit, not something else)."""
-    status, out, err = run_cli(["compare", "--params", json.dumps({"rel_tol": 0.1}),
+    status, out, err = run_cli(["compare", "--params", json.dumps(COMPARE_PARAMS),
         "--reference", *sorted((root / "data" / "reference").glob("*.csv")),
         "--errata", root / "data" / "errata.csv", "--out", tmp_path / "comparison.md",
         "--headline", tmp_path / "headline.md"], capsys)
@@ -376,8 +378,11 @@ def test_compare_control_case_succeeds(root, tmp_path, capsys):
     ("extra", "match"),
     [
         pytest.param({"k_max": 1e-6, "infimum_k_max": 1e-6},
-                     r"solver CLARABEL returned status 'infeasible'", id="infeasible"),
-        pytest.param({"solver_options": {"CLARABEL": {"max_iter": 2}}},
+                     r"solver SCHUR_IPM returned status 'primal_infeasible'", id="infeasible"),
+        pytest.param({"solver_options": {"SCHUR_IPM": {"max_iter": 2}}},
+                     r"solver SCHUR_IPM returned status 'max_iterations' .*'max_iter': 2\}",
+                     id="iteration_limit_schur_ipm"),
+        pytest.param({"solver": "CLARABEL", "solver_options": {"CLARABEL": {"max_iter": 2}}},
                      r"solver CLARABEL returned status 'user_limit' .*'max_iter': 2\}",
                      id="iteration_limit"),
         pytest.param({"solver": "SCS", "solver_options": {"SCS": {"max_iters": 5}}},

@@ -33,6 +33,8 @@ from replicate.transition import transition_from_blocks
 from tests.conftest import ROOT
 from tests.test_metrics import peak_of_decaying_sine, quintic, synthetic_run
 
+COMPARE_PARAMS = {"rel_tol": 0.1, "energy_method": "left", "claim_params": {}}
+
 REF = ROOT / "data" / "reference"
 ERRATA = ROOT / "data" / "errata.csv"
 ASSUMPTIONS = ROOT / "docs" / "assumptions.md"
@@ -127,7 +129,8 @@ def _argv(tmp_path, paths, params: dict, reference=None) -> list[str]:
 
 def _run_cli(tmp_path, paths, params=None):
     """Run ``python -m replicate compare`` as the rule does; return (report, headline)."""
-    params = params or {"reference_dir": "data/reference", "rel_tol": REL_TOL}
+    params = params or {"reference_dir": "data/reference", "rel_tol": REL_TOL,
+                        "energy_method": "left", "claim_params": {}}
     assert cli.main(_argv(tmp_path, paths, params)) == 0
     results = tmp_path / "results"
     return (results / "comparison.md").read_text(), (results / "headline.md").read_text()
@@ -325,10 +328,11 @@ def test_compare_command_errors(tmp_path, capsys):
     elsewhere.parent.mkdir()
     elsewhere.write_text((REF / "gamma.csv").read_text())
     refs = [str(REF / n) for n in REFERENCE_FILES if n != "gamma.csv"] + [str(elsewhere)]
-    assert cli.main(_argv(tmp_path, paths, {"rel_tol": 0.1}, reference=refs)) == 1
+    assert cli.main(_argv(tmp_path, paths, COMPARE_PARAMS, reference=refs)) == 1
     assert "one folder" in capsys.readouterr().err
     # rel_tol must be in (0, 1)
-    assert cli.main(_argv(tmp_path, paths, {"rel_tol": 1.5})) == 1
+    assert cli.main(_argv(tmp_path, paths, {"rel_tol": 1.5, "energy_method": "left",
+                                                "claim_params": {}})) == 1
     assert "compare.rel_tol = 1.5" in capsys.readouterr().err
     # an explanation of a number that does not exist
     ref = tmp_path / "ref"
@@ -337,7 +341,7 @@ def test_compare_command_errors(tmp_path, capsys):
         (ref / n).write_text((REF / n).read_text(encoding="utf-8"), encoding="utf-8")
     with open(ref / "explanations.csv", "a", encoding="utf-8") as fh:
         fh.write("G-IX-nothing,no such number,A-CMP-1\n")
-    assert cli.main(_argv(tmp_path, paths, {"rel_tol": 0.1},
+    assert cli.main(_argv(tmp_path, paths, COMPARE_PARAMS,
                           reference=[str(ref / n) for n in REFERENCE_FILES])) == 1
     err = capsys.readouterr().err
     assert "explanations.csv: ref_id 'G-IX-nothing' matches no reference number" in err

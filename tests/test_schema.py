@@ -74,12 +74,12 @@ EXPECTED = {
     "figures.style.line_width": 1.0,
     "figures.fig18.width_in": 7.0,
     "figures.fig18.height_in": 4.6,
-    "quasi_lpv.solver": "CLARABEL",
+    "quasi_lpv.solver": "SCHUR_IPM",
     **{f"figures.fig{n:02d}.{opt}": True for n in range(2, 22)
        for opt in ("show_reference", "show_events", "legend")},
     **{f"quasi_lpv.{ph}.{key}": val for ph in PHASES for key, val in {
-        "velocity.mode": "zero",
-        "velocity.bound_deg_s": [50.0, 50.0, 50.0],
+        "velocity.mode": "vertices",
+        "velocity.bound_deg_s": [60.0, 60.0, 60.0],
         "design_q_deg": [0.0, 0.0, 0.0],
         "k_max": 20.0,
         "infimum_k_max": 1.0e6,
@@ -89,6 +89,11 @@ EXPECTED = {
         "certificate.refine": 4,
         "certificate.random_points": 200,
         "Ts_s": 0.005,
+        "solver_options.SCHUR_IPM.tol_gap_abs": 1.0e-6,
+        "solver_options.SCHUR_IPM.tol_gap_rel": 1.0e-6,
+        "solver_options.SCHUR_IPM.tol_feas": 1.0e-7,
+        "solver_options.SCHUR_IPM.tol_infeas": 1.0e-8,
+        "solver_options.SCHUR_IPM.max_iter": 100,
         "solver_options.CLARABEL.tol_gap_abs": 1.0e-6,
         "solver_options.CLARABEL.tol_gap_rel": 1.0e-6,
         "solver_options.CLARABEL.tol_feas": 1.0e-7,
@@ -231,7 +236,8 @@ def test_minimal_config_validates_to_the_shipped_config():
     assert "k_max" not in minimal["quasi_lpv"]["AAA"]
     assert "settle_tol_deg" not in minimal["experiments"]["underactuated"]
     assert set(minimal["quasi_lpv"]["AAA"]) == set(schema["$defs"]["lpv_phase"]["required"])
-    assert set(minimal["markov"]) == {"pd_gains"}
+    # pd_gains has no default; the shipped readings (A-MJ-12) are more than the default one
+    assert set(minimal["markov"]) == {"pd_gains", "readings"}
     assert json.dumps(validated(minimal), sort_keys=True) == json.dumps(
         validated(shipped), sort_keys=True)
 
@@ -246,7 +252,7 @@ def test_defaults_fill_partial_sections():
     assert cfg["figures"]["fig18"] == {"width_in": 7.0, "height_in": 4.6, "show_reference": True,
                                        "show_events": True, "legend": True}
     assert cfg["quasi_lpv"]["APA_l"]["velocity"] == {"mode": "vertices",
-                                                      "bound_deg_s": [50.0, 50.0, 50.0]}
+                                                      "bound_deg_s": [60.0, 60.0, 60.0]}
     assert cfg["quasi_lpv"]["AAA"]["solver_options"]["CLARABEL"] == {
         "max_iter": 500, "verbose": False, "tol_gap_abs": 1.0e-6, "tol_gap_rel": 1.0e-6,
         "tol_feas": 1.0e-7}

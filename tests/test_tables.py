@@ -176,10 +176,12 @@ def test_table4_energy_of_constant_torque_is_analytic(tmp_path, capsys):
     assert md["figure"].tolist() == ["Fig. 17", "Fig. 15", "Fig. 20"]
     csv, mdp = tmp_path / "t4.csv", tmp_path / "t4.md"
     assert cli_main(["tables", "--table", "4", "--inputs", *map(str, paths), "--reference",
-                     str(REF / "table4_energy.csv"), "--csv", str(csv), "--md", str(mdp)]) == 0
+                     str(REF / "table4_energy.csv"), "--params", '{"energy_method": "left"}',
+                     "--csv", str(csv), "--md", str(mdp)]) == 0
     capsys.readouterr()
     assert cli_main(["tables", "--table", "4", "--inputs", *map(str, paths), "--reference",
-                     str(REF / "table4_energy.csv"), str(tmp_path / "x.csv"), "--csv",
+                     str(REF / "table4_energy.csv"), str(tmp_path / "x.csv"), "--params",
+                     '{"energy_method": "left"}', "--csv",
                      str(tmp_path / "other.csv"), "--md", str(tmp_path / "other.md")]) == 1
     assert "in one folder" in capsys.readouterr().err
     assert not (tmp_path / "other.csv").exists()

@@ -23,10 +23,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 import yaml
 
 from replicate import io
+from replicate import vocabulary as V
+from replicate.vocabulary import l2gain_outputs, robustness_outputs
 from tests.workspace import copy_workflow, run_snakemake, workflow_env
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -146,12 +149,6 @@ def final_outputs(repo: Path) -> list[str]:
 
 
 # --- fixtures ----------------------------------------------------------------------------
-@pytest.fixture(scope="session")
-def fresh_copy(tmp_path_factory) -> Path:
-    """A copy with no results (for dry runs only; tests must not run jobs in it)."""
-    return copy_repo(tmp_path_factory.mktemp("fresh") / "repo")
-
-
 # --- bad configuration stops the DAG before any job ---------------------------------------
 TABLE1 = (ROOT / "data" / "uarm2_parameters.csv").read_text()
 
@@ -256,6 +253,10 @@ def test_clean_run_is_complete_and_leaves_no_temp_files(clean_run):
     for rel in sorted(result_files(clean_run)):
         if rel.endswith(".parquet"):
             reader = io.read_gains if "/gains/" in rel else io.read_trajectory
+            if rel.startswith(("results/l2gain/", "results/robustness/")):  # not trajectories
+                import pandas as pd
+
+                reader = pd.read_parquet
             reader(clean_run / rel)  # every stored file is complete and readable
 
 
@@ -285,7 +286,9 @@ def test_figure_option_reruns_only_that_figure(clean_run, tmp_path):
 def test_figure_style_reruns_every_figure_and_nothing_else(clean_run, tmp_path):
     proc = dry_run(clean_run, "--configfile",
                    override(tmp_path, {"figures": {"style": {"dpi": 151}}}))
-    assert planned_outputs(proc.out) == _figs(*range(2, 22))
+    l2gain_figure = {p for p in l2gain_outputs() if p.startswith("figures/")}  # same style
+    robustness = {p for p in _robustness(clean_run) if p.startswith("figures/")}
+    assert planned_outputs(proc.out) == _figs(*range(2, 22)) | l2gain_figure | robustness
 
 
 @pytest.mark.slow
@@ -303,7 +306,12 @@ def test_controller_weight_reruns_its_synthesis_and_downstream_only(clean_run, t
         *_figs(4, 5, 12, 13, 16, 17),
         "results/tables/table2.csv", "results/tables/table2.md",
         "results/tables/table4.csv", "results/tables/table4.md",
+        # the Markov readings' VII-C claims compare with the fault runs (A-MJ-12)
+        "results/tables/markov_readings.csv", "results/tables/markov_readings.md",
+        "results/markov_readings/section.md",
         "results/comparison.md", "results/comparison_headline.md",
+        *l2gain_outputs("game_theory", "AAA"),  # the L2-gain check of that design
+        *_robustness(clean_run),  # the Monte Carlo study runs every design on every plant
     }
     got = planned_outputs(proc.out)
     assert got == expected, (sorted(got - expected), sorted(expected - got))
@@ -312,16 +320,39 @@ def test_controller_weight_reruns_its_synthesis_and_downstream_only(clean_run, t
     assert '"Q2": 2.0' in reasons[0] and '"Q2": 2.5' in reasons[0]
 
 
+def _robustness(repo: Path) -> set[str]:
+    """The Monte Carlo study's files downstream of the designs (its shards as configured)."""
+    from replicate.config import load_config
+    from replicate.robustness import shard_count
+
+    return robustness_outputs(shard_count(load_config(repo)["robustness"]["study"]))
+
+
+def _markov_readings_outputs(repo: Path, names=None) -> set[str]:
+    """Gains, LMI checks and runs of the Markov readings (A-MJ-12; all, or ``names``), and
+    the readings table and section that gather them."""
+    from replicate import markov_readings as MR
+    from replicate.config import load_config
+
+    mk = load_config(repo)["markov"]
+    names = MR.reading_names(mk) if names is None else names
+    out = {f for r in names for f in (MR.gains_file(mk, r), MR.lmi_file(r),
+                                      MR.trajectory_file(mk, r))}
+    return out | set(V.MARKOV_READINGS_TABLE) | {V.MARKOV_READINGS_SECTION}
+
+
 @pytest.mark.slow
 def test_markov_setting_reruns_markov_chain_only(clean_run, tmp_path):
+    """A base setting of the Markov design reruns every reading that inherits it."""
     proc = dry_run(clean_run, "--configfile",
                    override(tmp_path, {"markov": {"gamma_bisection_tol": 0.02}}))
-    expected = {"results/gains/markov/uarm2.parquet",
+    expected = _markov_readings_outputs(clean_run) | {"results/gains/markov/uarm2.parquet",
                 "results/trajectories/markov_fault/markovian.parquet",
                 *_figs(18, 19, 20, 21),
                 "results/tables/table3.csv", "results/tables/table3.md",
                 "results/tables/table4.csv", "results/tables/table4.md",
-                "results/comparison.md", "results/comparison_headline.md"}
+                "results/comparison.md", "results/comparison_headline.md",
+                *l2gain_outputs("markovian"), *_robustness(clean_run)}
     got = planned_outputs(proc.out)
     assert got == expected, (sorted(got - expected), sorted(expected - got))
 
@@ -339,6 +370,19 @@ def test_changed_table_one_data_reruns_everything_that_uses_the_model(done_copy)
     everything |= {"results/comparison_headline.md"} if (
         done_copy / "results/comparison_headline.md").exists() else set()
     expected = {f for f in everything if not f.startswith("results/gains/game_theory/")}
+    # Markov readings (A-MJ-12): every run uses the plant, but a reading whose design model
+    # is another arm file keeps its gains and its LMI check
+    from replicate import markov_readings as MR
+    from replicate.config import load_config
+
+    cfg = load_config(done_copy)
+    mk, arm = cfg["markov"], cfg["model"]["parameters"]
+    own = [r for r in MR.reading_names(mk) if MR.resolve(mk, r)["design_parameters"] != arm]
+    expected = (expected - {MR.gains_file(mk, r) for r in own}) | _markov_readings_outputs(
+        done_copy, [r for r in MR.reading_names(mk) if r not in own])
+    expected |= l2gain_outputs()  # every L2-gain check simulates the plant or reads its gains
+    # the quasi-LPV envelope check evaluates A(rho) of the model on the runs (A-QLPV-14)
+    expected |= {V.QUASI_LPV_ENVELOPE_TABLE, V.QUASI_LPV_ENVELOPE_SECTION}
     assert got == expected, ("not rerun although they use the model: "
                              f"{sorted(expected - got)}; rerun needlessly: "
                              f"{sorted(got - expected)}")
@@ -353,7 +397,11 @@ GAME_THEORY_DOWNSTREAM = {
     *_figs(4, 5, 8, 9, 12, 13, 16, 17),
     "results/tables/table2.csv", "results/tables/table2.md",
     "results/tables/table4.csv", "results/tables/table4.md",
+    # the Markov readings' VII-C claims compare with the fault runs (A-MJ-12)
+    "results/tables/markov_readings.csv", "results/tables/markov_readings.md",
+    "results/markov_readings/section.md",
     "results/comparison.md", "results/comparison_headline.md",
+    *l2gain_outputs("game_theory"),  # the L2-gain checks of the game-theory designs
 }
 """What depends on the game-theory controller module (written out, not derived)."""
 
@@ -366,8 +414,8 @@ def test_editing_a_controller_module_reruns_exactly_its_jobs(done_copy):
     module.write_text(module.read_text() + "\n# edited by the test\n")
     proc = dry_run(done_copy)
     got = planned_outputs(proc.out)
-    assert got == GAME_THEORY_DOWNSTREAM, (sorted(got - GAME_THEORY_DOWNSTREAM),
-                                           sorted(GAME_THEORY_DOWNSTREAM - got))
+    expected = GAME_THEORY_DOWNSTREAM | _robustness(done_copy)  # the study runs every design
+    assert got == expected, (sorted(got - expected), sorted(expected - got))
     reasons = re.findall(r"rule game_theory_gains:\n(?:    .*\n)*?    reason: (.*)", proc.out)
     assert reasons and all("src/replicate/controllers/game_theory.py" in r for r in reasons)
 
@@ -439,12 +487,13 @@ def test_failing_synthesis_leaves_no_output_and_keep_going_finishes_the_rest(don
     assert (done_copy / "results/tables/table1.csv").is_file()
     # ... and only the jobs that need the Markov gains are left
     left = planned_outputs(dry_run(done_copy, "--configfile", cfg).out)
-    assert left == {"results/gains/markov/uarm2.parquet",
+    assert left == _markov_readings_outputs(done_copy) | {"results/gains/markov/uarm2.parquet",
                     "results/trajectories/markov_fault/markovian.parquet",
                     *_figs(18, 19, 20, 21),
                     "results/tables/table3.csv", "results/tables/table3.md",
                     "results/tables/table4.csv", "results/tables/table4.md",
-                    "results/comparison.md", "results/comparison_headline.md"}
+                    "results/comparison.md", "results/comparison_headline.md",
+                    *l2gain_outputs("markovian"), *_robustness(done_copy)}
 
 
 @pytest.mark.slow
@@ -461,13 +510,20 @@ def test_malformed_reference_table_fails_compare_only(done_copy):
     proc = smk(done_copy, "--cores", "2", "--keep-going")
     assert proc.returncode != 0
     failed = set(re.findall(r"Error in rule (\w+):", proc.out))
-    assert failed and failed <= {"table4", "compare"}, failed
+    # the Markov readings table compares with Table IV's energy too (A-MJ-12)
+    # so does the robustness section (the paper's values beside the plants' ranges)
+    assert failed and failed <= {"table4", "compare", "markov_readings_table",
+                                 "robustness_report"}, failed
     for rule in failed:
-        log = {"table4": "logs/table4/table4.log", "compare": "logs/compare/compare.log"}[rule]
+        log = {"table4": "logs/table4/table4.log", "compare": "logs/compare/compare.log",
+               "markov_readings_table": "logs/markov_readings_table.log",
+               "robustness_report": "logs/robustness/report.log"}[rule]
         text = (done_copy / log).read_text()
         assert "error: " in text and "table4_energy.csv" in text and "'lots'" in text, text
     for rule in failed:
-        out = {"table4": "results/tables/table4.csv", "compare": "results/comparison.md"}[rule]
+        out = {"table4": "results/tables/table4.csv", "compare": "results/comparison.md",
+               "markov_readings_table": "results/tables/markov_readings.csv",
+               "robustness_report": "results/robustness/section.md"}[rule]
         assert not (done_copy / out).exists()
     assert leftover_temp_files(done_copy) == []
 
@@ -518,7 +574,12 @@ def test_interrupted_run_resumes_with_plain_rerun(clean_run, tmp_path, sig):
     assert proc.returncode != 0, out[-2000:]
     # what is there is complete (atomic writes), the killed jobs' outputs are gone
     for p in (repo / "results").rglob("*.parquet"):
-        (io.read_gains if "/gains/" in str(p) else io.read_trajectory)(p)
+        if "/gains/" in str(p):
+            io.read_gains(p)
+        elif "/trajectories/" in str(p):
+            io.read_trajectory(p)
+        else:  # the studies' tables (robustness, L2 gains): complete parquet files
+            pq.ParquetFile(p).read()
     assert leftover_temp_files(repo) == []
     # the Quick start command, with no --rerun-incomplete on the command line
     rerun = smk(repo, "--cores", "2", *targets)

@@ -41,7 +41,7 @@ from replicate.metrics import (
 from replicate.reference import load_reference, split_ids
 
 __all__ = ["METRICS", "VERDICT_KINDS", "Context", "ClaimResult", "verdict", "load_claims",
-           "evaluate_claims"]
+           "merge_params", "evaluate_claims"]
 
 
 def _joints(params, default=(1, 2, 3)) -> list[int]:
@@ -169,7 +169,10 @@ def _m_initial_mode(df, p):
 
 def _m_energy(df, p):
     t = df["t"].to_numpy(dtype=float)
-    return energy(t, joint_columns(df, "tau"), p.get("method", "left")), "N m s (left Riemann, ZOH)"
+    # absent: left (A-CMP-1); evaluate_claims sets compare.energy_method unless the claim does
+    method = p.get("method", "left")
+    rule = "left Riemann, ZOH" if method == "left" else method
+    return energy(t, joint_columns(df, "tau"), method), f"N m s ({rule})"
 
 
 def _m_gamma(gains, p):
@@ -268,11 +271,39 @@ class ClaimResult:
     problem: str = ""
 
 
-def evaluate_claims(claims, ctx: Context) -> list[ClaimResult]:
-    """Evaluate every row of ``claims.csv`` on the trajectories/gains of ``ctx``."""
+def merge_params(params: dict, override: Mapping | None) -> dict:
+    """A claim's params with ``override`` merged in (nested mappings merged key by key).
+
+    >>> merge_params({"t0": 2.0, "verdict": {"kind": "all_above", "value": 2.0}},
+    ...              {"verdict": {"value": 4.0}})
+    {'t0': 2.0, 'verdict': {'kind': 'all_above', 'value': 4.0}}
+    """
+    out = dict(params)
+    for key, val in (override or {}).items():
+        out[key] = merge_params(out[key], val) if isinstance(val, Mapping) and isinstance(
+            out.get(key), Mapping) else val
+    return out
+
+
+def evaluate_claims(claims, ctx: Context, overrides: Mapping | None = None,
+                    energy_method: str = "left") -> list[ClaimResult]:
+    """Evaluate every row of ``claims.csv`` on the trajectories/gains of ``ctx``.
+
+    ``overrides`` (config ``compare.claim_params``) maps claim ids to parameter overrides;
+    ``energy_method`` (config ``compare.energy_method``) is the energy metric's integration
+    rule unless a claim sets its own.
+    """
+    overrides = dict(overrides or {})
+    unknown = sorted(set(overrides) - set(claims["id"]))
+    if unknown:
+        raise ValueError(f"compare.claim_params: unknown claims {unknown}; claims.csv has "
+                         f"{sorted(claims['id'])}")
     out = []
     for _, c in claims.iterrows():
-        params = dict(c["params"])
+        params = merge_params(c["params"], overrides.get(c["id"]))
+        if c["metric"] == "energy":
+            params.setdefault("method", energy_method)
+        _check_verdict_spec(params["verdict"], f"claim {c['id']}")
         spec = params.pop("verdict")
         fn = METRICS[c["metric"]]
         values, problem = [], ""

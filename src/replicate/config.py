@@ -23,12 +23,13 @@ from pathlib import Path
 
 from replicate.errors import ConfigError
 from replicate.transition import read_transition
-from replicate.vocabulary import PARTITION_SIZES, PHASES
+from replicate.vocabulary import OPERATION_POINTS, PARTITION_SIZES, PHASES
 
 __all__ = [
     "ConfigError",
     "SCHEMA",
     "load_config",
+    "validate_config",
     "merge",
     "check_config",
     "check_box",
@@ -70,6 +71,27 @@ def load_config(root=None, overrides: dict | None = None) -> dict:
         cfg = merge(cfg, overrides)
     validate(cfg, str(root / SCHEMA))
     return cfg
+
+
+_VALIDATORS: dict = {}
+
+
+def validate_config(cfg: dict, root) -> dict:
+    """The schema's structure (without filling defaults) and :func:`check_config`'s rules
+    for a complete configuration, e.g. a variant of the validated one; the schema is read
+    once per root. ``ConfigError`` names the key and the value."""
+    import jsonschema
+    import yaml
+
+    root = Path(root)
+    if root not in _VALIDATORS:
+        with open(root / SCHEMA) as fh:
+            _VALIDATORS[root] = jsonschema.Draft202012Validator(yaml.safe_load(fh))
+    error = jsonschema.exceptions.best_match(_VALIDATORS[root].iter_errors(cfg))
+    if error is not None:
+        key = ".".join(str(p) for p in error.absolute_path) or "(top level)"
+        raise ConfigError(key, error.instance, f"the schema: {error.message}")
+    return check_config(cfg, root)
 
 
 def merge(base: dict, override: dict) -> dict:
@@ -175,6 +197,26 @@ def _check_markov(cfg: dict, root: Path) -> None:
             mat = mk["pd_gains"][phase][g]
             if len(mat) != n_active or any(len(r) != n_controlled for r in mat):
                 _fail(f"markov.pd_gains.{phase}.{g}", mat, f"a {n_active}x{n_controlled} matrix")
+    _check_markov_readings(mk, root)
+
+
+def _check_markov_readings(mk: dict, root: Path) -> None:
+    """Each reading of the Markov design (A-MJ-12) resolves and names a valid arm file."""
+    from replicate import markov_readings, model
+    from replicate.controllers.markov import check_params
+
+    try:
+        markov_readings.check_readings(mk)
+    except ValueError as exc:
+        raise ConfigError("markov.readings", list(mk["readings"]), str(exc)) from exc
+    for name in markov_readings.reading_names(mk):
+        settings = markov_readings.resolve(mk, name)
+        key = f"markov.readings.{name}"
+        try:
+            check_params(settings)
+            model.load_parameters(root / settings["design_parameters"])
+        except (ValueError, FileNotFoundError) as exc:
+            raise ConfigError(key, mk["readings"][name], f"a valid reading: {exc}") from exc
 
 
 def check_config(cfg: dict, root: str | Path = ".") -> dict:
@@ -206,8 +248,35 @@ def check_config(cfg: dict, root: str | Path = ".") -> dict:
     _check_game_theory(cfg)
     _check_quasi_lpv(cfg)
     _check_markov(cfg, root)
+    _check_l2gain(cfg)
+    _check_robustness(cfg, root)
     _check_reference(cfg, root)
     return cfg
+
+
+def _check_robustness(cfg: dict, root: Path) -> None:
+    """The plant family and the Monte Carlo study (issue 11): every possible draw physical,
+    the item studies well formed (replicate.robustness.check_study, A-ROB-1, -14)."""
+    if "robustness" not in cfg:
+        return
+    from replicate import model, robustness
+
+    robustness.check_study(cfg["robustness"],
+                           model.load_parameters(root / cfg["model"]["parameters"]))
+
+
+def _check_l2gain(cfg: dict) -> None:
+    """The L2-gain check's levels increase and the MJLS's initial mode exists (issue 12;
+    horizons are rounded to whole samples of each design's period, A-L2-6)."""
+    if "l2gain" not in cfg:
+        return
+    lv = cfg["l2gain"]["arm"]["amplitudes_Nm"]
+    if list(lv) != sorted(set(lv)):
+        _fail("l2gain.arm.amplitudes_Nm", lv, "increasing, no repeats")
+    modes = len(PHASES) * OPERATION_POINTS
+    mode = cfg["l2gain"]["mjls"]["initial_mode"]
+    if not 1 <= mode <= modes:
+        _fail("l2gain.mjls.initial_mode", mode, f"a mode 1..{modes}")
 
 
 def _check_reference(cfg: dict, root: Path) -> None:

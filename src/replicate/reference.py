@@ -44,7 +44,7 @@ __all__ = [
 ]
 
 PROVENANCE = ("section", "location", "text_line")
-ASSUMPTION_ID = re.compile(r"^A-[A-Z]+-(\d+|\*)$")
+ASSUMPTION_ID = re.compile(r"^A-[A-Z][A-Z0-9]*-(\d+|\*)$")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from pathlib import Path
 
 __all__ = ["github_anchor", "register_entries", "check_assumption_ids", "register_texts"]
 
-_HEADING = re.compile(r"^#{2,4}\s+(A-[A-Z]+-\d+)\b[^\n]*$", re.M)
+_HEADING = re.compile(r"^#{2,4}\s+(A-[A-Z][A-Z0-9]*-\d+)\b[^\n]*$", re.M)
 
 
 def github_anchor(heading: str) -> str:

@@ -57,6 +57,7 @@ __all__ = [
     "Brakes",
     "Simulation",
     "SimulationResult",
+    "SampleContext",
     "check_period",
 ]
 
@@ -267,6 +268,26 @@ def check_period(t_end: float, Ts: float, key: str = "Ts") -> int:
     return n
 
 
+@dataclass(frozen=True)
+class SampleContext:
+    """What the simulator uses at one control sample (for step-by-step analyses).
+
+    Passed to :attr:`Simulation.on_sample`. With :meth:`Simulation.advance` it gives the
+    closed loop's one-period map at this sample: ``x`` is the plant state ``[q; dq]``,
+    ``tau`` the controller's torque after the motor ``mask`` (passive or faulty joints
+    0), ``lock`` the engaged brakes (or None) and ``phase`` the :class:`Phase` in force.
+    """
+
+    k: int
+    t: float
+    x: np.ndarray
+    phase: Phase
+    ref: ReferenceSample
+    mask: np.ndarray
+    lock: object
+    tau: np.ndarray
+
+
 @dataclass
 class SimulationResult:
     """Output of :meth:`Simulation.run`.
@@ -298,6 +319,11 @@ class Simulation:
     faults: Sequence[Fault] = ()
     brakes: Brakes = field(default_factory=Brakes)
     substeps: int = 4
+    on_sample: Callable[[SampleContext], np.ndarray | None] | None = None
+    """Called at every control sample with its :class:`SampleContext`; it may return an
+    extra joint torque (N m, shape (3,)) that is held over the period and added to the
+    plant input like an external disturbance (not masked; recorded in ``taud``), or None.
+    ``None`` (default): nothing is called."""
 
     def __post_init__(self) -> None:
         if not self.phases:
@@ -333,6 +359,13 @@ class Simulation:
             k4 = self._rhs(tj + h, x + h * k3, tau, lock)
             x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         return x
+
+    def advance(self, t: float, x: np.ndarray, tau: np.ndarray, lock=None) -> np.ndarray:
+        """The plant state one control period after state ``x = [q; dq]`` at time ``t``,
+        with the joint torque ``tau`` held (ZOH) and the brakes ``lock`` (a
+        :class:`SampleContext`'s); the same RK4 integration as :meth:`run`."""
+        return self._integrate(t, np.asarray(x, dtype=float), np.asarray(tau, dtype=float),
+                               lock)
 
     def _lock(self, ph: Phase, t: float, q: np.ndarray) -> _Lock | None:
         """The brakes of a phase: spring-damper about the positions at engagement."""
@@ -392,13 +425,21 @@ class Simulation:
                 if t >= f.time - 1e-9:
                     mask[f.joint] = 0.0
             tau = self._torque(ph, t, q, dq, ref, mask, k, extras)
+            held = None
+            if self.on_sample is not None:
+                held = self.on_sample(SampleContext(k, t, x.copy(), ph, ref, mask.copy(),
+                                                    lock, tau.copy()))
+                if held is not None:
+                    held = np.asarray(held, dtype=float).reshape(3)
             rec["q"][k], rec["dq"][k] = q, dq
             rec["qd"][k], rec["dqd"][k], rec["tau"][k] = ref.qd, ref.dqd, tau
             rec["taud"][k] = self.disturbance(t) if self.disturbance is not None else 0.0
+            if held is not None:
+                rec["taud"][k] = rec["taud"][k] + held
             phase_names.append(ph.name)
             if k == n - 1:
                 break
-            x = self._integrate(t, x, tau, lock)
+            x = self._integrate(t, x, tau if held is None else tau + held, lock)
             if not np.all(np.isfinite(x)):
                 raise FloatingPointError(f"the plant state diverged at t = {t + Ts:.4f} s")
         return SimulationResult(frame=_frame(Ts, rec, phase_names, extras), events=events)

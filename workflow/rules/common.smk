@@ -1,16 +1,20 @@
 # Helpers shared by the rules. Imported at DAG-build time: keep it light (no cvxpy,
 # matplotlib or pandas). The vocabulary (phases, experiments, controllers, runs, figures,
 # tables and their paths) comes from the package, replicate.vocabulary, and nowhere else.
+import csv
 import json
 import os
+import re
 import shlex
 import sys
 
 from snakemake.settings.types import DeploymentMethod
 
+from replicate import markov_readings as MR
+from replicate import sensitivity as S
 from replicate import vocabulary as V
 from replicate.cli import command_function
-from replicate.config import check_config
+from replicate.config import check_config, validate_config
 from replicate.reference import REFERENCE_FILES
 from replicate.sources import command_sources
 
@@ -62,17 +66,29 @@ def simulation_code(wildcards):
     return code("simulate", V.CONTROLLER_MODULES[wildcards.controller])
 
 
-def simulation_params(experiment):
+def simulation_params(experiment, cfg=config):
     """The configuration slice a simulation depends on (so only it triggers reruns)."""
     return json.dumps(
         {
-            "experiments": {experiment: config["experiments"][experiment]},
-            "simulation": config["simulation"],
-            "plant": config["plant"],
-            "brakes": config["brakes"],
+            "experiments": {experiment: cfg["experiments"][experiment]},
+            "simulation": cfg["simulation"],
+            "plant": cfg["plant"],
+            "brakes": cfg["brakes"],
         },
         sort_keys=True,
     )
+
+
+def design_params(controller, phase=None, cfg=config):
+    """The configuration slice a design depends on: its rule's params (JSON)."""
+    if controller == "game_theory":
+        part = cfg["game_theory"][phase]
+    elif controller == "quasi_lpv":
+        part = {**cfg["quasi_lpv"][phase], "solver": cfg["quasi_lpv"]["solver"],
+                "seed": cfg["seed"]}
+    else:  # the default reading's settings (A-MJ-12)
+        return MR.settings_json(cfg["markov"], MR.default_reading(cfg["markov"]))
+    return json.dumps(part, sort_keys=True)
 
 
 def table_outputs(n):
@@ -81,3 +97,138 @@ def table_outputs(n):
     return {"csv": report(csv, caption=f"../report/table{n}.rst", category="Tables of the paper",
                           labels={"table": f"Table {'I' * n if n < 4 else 'IV'}"}),
             "md": md}
+
+
+# --- the sensitivity study (workflow/rules/sensitivity.smk) ---------------------------------
+SENS = "results/sensitivity"
+SENS_DEFAULT = "default"
+SENS_TABLE = f"{SENS}/table.parquet"
+SENS_SECTION = f"{SENS}/report.md"
+DESIGNS = [(c, p) for c in V.PHASE_GAINS for p in V.PHASES] + [
+    (c, None) for c in V.CONTROLLERS if c not in V.PHASE_GAINS]
+
+
+def _reference_rows(name):
+    with open(os.path.join(REFERENCE, name), newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+SENS_VARIANTS = S.select(
+    S.variants(S.load_registry(config["sensitivity"]["registry"]), config,
+               {r["id"]: json.loads(r["params"]) for r in _reference_rows("claims.csv")}),
+    config["sensitivity"]["choices"])
+S.check_variants(SENS_VARIANTS, config, lambda c: validate_config(c, workflow.basedir))
+SENS_CONFIGS = {SENS_DEFAULT: config, **{v.name: S.apply(config, v.overrides)
+                                         for v in SENS_VARIANTS}}
+SENS_WILDCARD = "|".join(re.escape(name) for name in SENS_CONFIGS)
+SENS_HEADLINE = (
+    [r["id"] for r in _reference_rows("gamma.csv")]
+    + [f"T4-{r['controller']}" for r in _reference_rows("table4_energy.csv")]
+    + [f"{r['id']} [{e}/{c}]" for r in _reference_rows("disturbance_ratio.csv")
+       for e, c in V.RUNS if e == r["experiment"]]
+)
+"""The numbers drawn as tornado figures: gamma of each design, Table IV, the ratios."""
+
+
+def sens_config(variant):
+    """The configuration of a variant (the shipped one for the default)."""
+    return SENS_CONFIGS[variant]
+
+
+def sens_pattern(path):
+    """Where a variant's own copy of a results/ file goes (wildcard {variant})."""
+    rel = path.removeprefix("results/")
+    return f"{SENS}/variants/{{variant}}/{rel}"
+
+
+def _design_changed(variant, controller, phase):
+    return design_params(controller, phase, sens_config(variant)) != design_params(
+        controller, phase)
+
+
+def sens_gains(variant, controller, phase):
+    """A variant's gains file: its own where the variant changes the design, else the
+    default run's (that job does not run again)."""
+    path = V.gains_path(controller, phase)
+    if _design_changed(variant, controller, phase):
+        return sens_pattern(path).format(variant=variant)
+    return path
+
+
+def sens_simulation_gains(wildcards):
+    """The gains files of a variant's run (input function of rule sens_simulate)."""
+    phases = {k: (None if k == "markov" else k)
+              for k in V.run_gains(wildcards.experiment, wildcards.controller)}
+    return {k: sens_gains(wildcards.variant, wildcards.controller, p)
+            for k, p in phases.items()}
+
+
+def sens_trajectory(variant, experiment, controller):
+    """A variant's run: its own where the variant changes the run's configuration or one of
+    its designs, else the default run's."""
+    path = V.trajectory_path(experiment, controller)
+    own = simulation_params(experiment, sens_config(variant)) != simulation_params(experiment)
+    gains = sens_simulation_gains(type("W", (), {"variant": variant, "experiment": experiment,
+                                                 "controller": controller}))
+    if own or any(g != V.run_gains(experiment, controller)[k] for k, g in gains.items()):
+        return sens_pattern(path).format(variant=variant)
+    return path
+
+
+def sens_figure(quantity):
+    """The PDF and PNG of a headline number's tornado figure."""
+    slug = re.sub(r"[^A-Za-z0-9_.-]+", "_", quantity).strip("_")
+    return [f"figures/sensitivity/tornado_{slug}.{ext}" for ext in ("pdf", "png")]
+
+
+def optional_sections():
+    """Report sections of studies outside the default run (the sensitivity study), when
+    their last results exist: ``(paths, digest)``. They are params, not inputs, of the
+    report, so the default run never runs those studies; the digest reruns the report when
+    a study's results change."""
+    import hashlib
+
+    paths = [p for p in (SENS_SECTION,) if os.path.isfile(p)]
+    digest = hashlib.sha256(b"".join(open(p, "rb").read() for p in paths)).hexdigest()
+    return " ".join(shlex.quote(p) for p in paths), digest
+
+
+# --- the L2-gain check (workflow/rules/l2gain.smk) -------------------------------------------
+L2_ROWS = V.l2gain_designs()
+L2_ARM_ROWS = [r for r in L2_ROWS if r[2] != V.L2GAIN_MJLS]
+L2_MJLS_ROW = next(r for r in L2_ROWS if r[2] == V.L2GAIN_MJLS)
+L2_MJLS_FILES = {what: V.l2gain_path(L2_MJLS_ROW[0], L2_MJLS_ROW[2], L2_MJLS_ROW[1], what)
+                 for what in ("json", "worst")}
+
+
+def l2gain_row(w):
+    """The (controller, phase, variant, gains) of the job's wildcards (a listed design)."""
+    for row in L2_ARM_ROWS:
+        if row[:3] == (w.controller, w.phase, w.variant):
+            return row
+    raise ValueError(f"l2gain: no design {w.controller}/{w.variant}/{w.phase}; designs: "
+                     f"{[f'{c}/{v}/{p}' for c, p, v, _ in L2_ARM_ROWS]}")
+
+
+def l2gain_design_params(w):
+    """The configuration slice one design's check depends on (JSON)."""
+    exp = V.l2gain_experiment(w.controller, w.phase)
+    return json.dumps(
+        {
+            "l2gain": {"estimator": config["l2gain"]["estimator"],
+                       "arm": config["l2gain"]["arm"]},
+            "experiments": {exp: config["experiments"][exp]},
+            "simulation": config["simulation"],
+            "plant": config["plant"],
+            "brakes": config["brakes"],
+            "seed": config["seed"],
+        },
+        sort_keys=True,
+    )
+
+
+def l2gain_design_code(w):
+    """Source files of one design's check: the command's, its controller's module and (the
+    Markovian design) the module of its own evidence (imported by name)."""
+    extra = [V.L2GAIN_MODULES[w.controller]] if w.controller in V.L2GAIN_MODULES else []
+    return code("l2gain-design", V.CONTROLLER_MODULES[w.controller], *extra)

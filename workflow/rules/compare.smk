@@ -19,6 +19,8 @@ rule compare:
         headline=V.COMPARISON_HEADLINE,
     params:
         cfg=lambda w: json.dumps(config["compare"], sort_keys=True),
+        optional=lambda w: optional_sections()[0],
+        optional_digest=lambda w: optional_sections()[1],
     log:
         "logs/compare/compare.log",
     conda:
@@ -28,4 +30,4 @@ rule compare:
         "--reference {input.reference:q} --tables {input.tables:q} "
         "--trajectories {input.trajectories:q} --gains {input.gains:q} "
         "--errata {input.errata:q} --assumptions {input.assumptions:q} "
-        "--sections {input.sections:q} --out {output.report:q} --headline {output.headline:q} > {log:q} 2>&1"
+        "--sections {input.sections:q} {params.optional} --out {output.report:q} --headline {output.headline:q} > {log:q} 2>&1"

@@ -7,7 +7,7 @@ rule game_theory_gains:
     output:
         gains=V.gains_pattern("game_theory"),
     params:
-        cfg=lambda w: json.dumps(config["game_theory"][w.phase], sort_keys=True),
+        cfg=lambda w: design_params("game_theory", w.phase),
     log:
         "logs/game_theory_gains/{phase}.log",
     wildcard_constraints:

@@ -57,11 +57,14 @@ rule table4:
         code=code("tables"),
     output:
         **table_outputs(4),
+    params:
+        cfg=lambda w: json.dumps({"energy_method": config["compare"]["energy_method"]}),
     log:
         "logs/table4/table4.log",
     conda:
         "../envs/replicate.yaml"
     shell:
         "python -m replicate tables --table 4 --inputs {input.trajectories:q} "
-        "--reference {input.reference:q} --csv {output.csv:q} --md {output.md:q} "
+        "--reference {input.reference:q} --params {params.cfg:q} "
+        "--csv {output.csv:q} --md {output.md:q} "
         "> {log:q} 2>&1"

@@ -75,9 +75,12 @@ def tables(argv: list[str]) -> int:
     ap.add_argument("--inputs", nargs="+", required=True)
     ap.add_argument("--reference", nargs="*", default=[],
                     help="the reference tables this table uses (one folder)")
+    ap.add_argument("--params", default="{}",
+                    help='JSON; table 4: {"energy_method": ...} (config compare.energy_method)')
     ap.add_argument("--csv", required=True)
     ap.add_argument("--md", required=True)
     args = ap.parse_args(argv)
+    params = json_arg(args.params, "--params")
     if args.table == 3:
         if len(args.inputs) != 1:
             raise ValueError(f"table 3: one input (the Markov gains file), got {args.inputs}")
@@ -91,9 +94,17 @@ def tables(argv: list[str]) -> int:
             T.write_table(df, args.csv, args.md, "Table II - gamma for both methodologies",
                           md_frame=md, notes=_NOTES[2])
         else:
-            df, md = T.table4(args.inputs, refdir)
+            if "energy_method" not in params:
+                raise ValueError("table 4: --params needs 'energy_method' (config "
+                                 "compare.energy_method)")
+            method = params["energy_method"]
+            df, md = T.table4(args.inputs, refdir, method)
+            notes = _NOTES[4] if method == "left" else [
+                f"energy_Nms = sum_j integral |tau_j| dt over the whole run, computed with the "
+                f"{method} rule over the control samples (config compare.energy_method; "
+                "A-CMP-1)."]
             T.write_table(df, args.csv, args.md, "Table IV - Energy spent during the "
-                          "manipulator motion", md_frame=md, notes=_NOTES[4],
+                          "manipulator motion", md_frame=md, notes=notes,
                           formats={"energy_Nms": ".4g", "paper_energy_Nms": ".2f",
                                    "ratio": ".3g"})
     print(df.to_string(index=False))
@@ -128,7 +139,11 @@ def compare(argv: list[str]) -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--headline", required=True)
     args = ap.parse_args(argv)
-    rel_tol = json_arg(args.params, "--params").get("rel_tol")
+    params = json_arg(args.params, "--params")
+    missing = [k for k in ("rel_tol", "energy_method", "claim_params") if k not in params]
+    if missing:
+        raise ValueError(f"compare: keys {missing} missing from --params")
+    rel_tol = params["rel_tol"]
     if not isinstance(rel_tol, int | float) or not (0 < rel_tol < 1):
         raise ValueError(f"compare.rel_tol = {rel_tol!r}: must be a number in (0, 1)")
     refdir = reference_folder(args.reference)
@@ -138,7 +153,8 @@ def compare(argv: list[str]) -> int:
     ctx = load_context(args.tables, args.trajectories, args.gains)
     texts, merged = register_texts(args.assumptions)
     rows = compare_numbers(refs, ctx, float(rel_tol))
-    claims = evaluate_claims(load_claims(refdir), ctx)
+    claims = evaluate_claims(load_claims(refdir), ctx, params["claim_params"],
+                             params["energy_method"])
     sources = {"tables": " ".join(args.tables), "trajectories": " ".join(args.trajectories),
                "gains": " ".join(args.gains)}
     sections = [Path(p).read_text(encoding="utf-8") for p in args.sections]

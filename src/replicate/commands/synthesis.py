@@ -47,7 +47,8 @@ def synth_game_theory(argv: list[str]) -> int:
 
 
 def synth_quasi_lpv(argv: list[str]) -> int:
-    """``synth-quasi-lpv --phase P --params JSON --arm CSV --out FILE``: Section IV design.
+    """``synth-quasi-lpv --phase P --params JSON --arm CSV --out FILE [--variant V]``:
+    Section IV design.
 
     ``--params`` is ``config['quasi_lpv'][phase]`` plus ``solver`` and ``seed``.
     """
@@ -59,10 +60,14 @@ def synth_quasi_lpv(argv: list[str]) -> int:
                     help="JSON of config['quasi_lpv'][phase] plus 'solver' and 'seed'")
     ap.add_argument("--arm", required=True, help="Table I (config model.parameters)")
     ap.add_argument("--out", required=True, type=Path, help="gains parquet to write")
+    ap.add_argument("--variant", choices=list(quasi_lpv.VARIANTS), default=quasi_lpv.VARIANTS[0],
+                    help="certified (the configured velocity mode) or zero_velocity (the "
+                         "paper's LMI count, A at dq = 0)")
     args = ap.parse_args(argv)
     params = json_arg(args.params, "--params")
     try:
-        res = quasi_lpv.synthesize(args.phase, params, read_arm(args.arm))
+        res = quasi_lpv.synthesize(args.phase, params, read_arm(args.arm),
+                                   variant=args.variant)
     except Exception:
         if args.out.exists():
             print(f"note: {args.out} left untouched", file=sys.stderr)
@@ -78,24 +83,28 @@ def synth_quasi_lpv(argv: list[str]) -> int:
 def synth_markov(argv: list[str]) -> int:
     """``synth-markov --params JSON --transition CSV --arm CSV --out FILE``: Section VII.
 
-    ``--params`` is ``config['markov']``.
+    ``--params`` is one reading's resolved settings,
+    ``replicate.markov_readings.resolve(config['markov'], reading)``; ``--arm`` is that
+    reading's design model (``design_parameters``).
     """
     from replicate.controllers import markov
     from replicate.transition import read_transition
 
     ap = parser("synth-markov", synth_markov.__doc__)
-    ap.add_argument("--params", required=True, help="JSON of config['markov']")
+    ap.add_argument("--params", required=True, help="JSON of one reading's settings")
     ap.add_argument("--transition", required=True, help="transition matrix CSV")
-    ap.add_argument("--arm", required=True, help="Table I (config model.parameters)")
+    ap.add_argument("--arm", required=True, help="arm of the design model (design_parameters)")
     ap.add_argument("--out", required=True, type=Path, help="output gains parquet")
     args = ap.parse_args(argv)
     cfg = markov.check_params(json_arg(args.params, "--params"))
     P = read_transition(args.transition, markov.N_MODES)
-    res = markov.synthesize(cfg, P, read_arm(args.arm), transition_source=str(args.transition))
-    info = res.info
-    print(f"synth-markov: gamma_min = {res.gamma:.6g}, r_sigma(L) = "
-          f"{res.metadata['rho_L']:.6f}, {info.extra['bisection_steps']} bisection steps, "
-          f"{info.iterations} Riccati iterations, {info.solve_time_s:.2f} s")
+    res = markov.synthesize(cfg, P, read_arm(args.arm), transition_source=str(args.transition),
+                            arm_source=str(args.arm))
+    info, m = res.info, res.metadata
+    print(f"synth-markov ({m['reading']}): gamma_min = {res.gamma:.6g}, r_sigma: closed loop "
+          f"A + BF {m['rho_closed_loop']:.6f}, PD only {m['rho_pd_only']:.6f}, condition "
+          f"iii) (worst-case w) {m['rho_L']:.6f}; {info.extra['bisection_steps']} bisection "
+          f"steps, {info.iterations} Riccati iterations, {info.solve_time_s:.2f} s")
     for h in res.metadata["bisection"]:
         print(f"  gamma = {h['gamma']:.6g}: {h['status']} ({h['iterations']} iterations)")
     _write(res, args.out)

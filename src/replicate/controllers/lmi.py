@@ -13,8 +13,10 @@ This module is robot-agnostic. It holds
 * :func:`certificate` -- a posteriori check of LMI (12) at arbitrary points, and
   :func:`sampled_data_check` -- the frozen loops sampled with a zero-order hold.
 
-The LMI program is :mod:`replicate.controllers.lmi_program` and the X-N iteration that
-solves LMI (12) is :mod:`replicate.controllers.xn_iteration`.
+LMI (12) as programs for the solvers is :mod:`replicate.controllers.lmi12_programs`, their
+solver routes :mod:`replicate.controllers.lmi_program`, and the X-N iteration that solves
+LMI (12) :mod:`replicate.controllers.xn_iteration`; :func:`lmi12` and :func:`certificate` here
+are the independent reference the solved programs are checked against.
 
 Conventions: ``x`` has ``n`` states, ``w`` has ``p`` inputs, ``u`` has ``s`` inputs and ``z1``
 has ``q`` rows; LMI (12) has size ``n + q + p``. All quantities are in SI units (rad, rad/s).
@@ -311,7 +313,7 @@ def n_of(pts: PointData, Nc) -> np.ndarray:
     return np.einsum("kq,...qpa,kpb->...kab", pts.g, np.asarray(Nc, dtype=float), pts.r)
 
 
-def lmi12(model: LPVModel, pts: PointData, X, dX, N, gamma2) -> np.ndarray:
+def lmi12(model: LPVModel, pts: PointData, X, dX, N, gamma2, rates=None) -> np.ndarray:
     """The matrix of LMI (12), batched.
 
     ``E = -sum_i nu_i dX/drho_i - B2 B2' + (Ahat + N) X + X (Ahat + N)'`` and
@@ -321,6 +323,9 @@ def lmi12(model: LPVModel, pts: PointData, X, dX, N, gamma2) -> np.ndarray:
     Parameters
     ----------
     X : (..., K, n, n);  dX : (..., K, m, n, n);  N : (..., K, n, n);  gamma2 : (...,)
+    rates : (K, R, m), optional
+        Rates ``nu`` per point instead of the model's rate vertices (e.g. the actual
+        ``d rho / dt`` along a run).
 
     Returns
     -------
@@ -331,7 +336,10 @@ def lmi12(model: LPVModel, pts: PointData, X, dX, N, gamma2) -> np.ndarray:
     n, q, p = model.n, model.C1.shape[0], model.B1.shape[1]
     AN = pts.Ahat + np.asarray(N, dtype=float)[..., :, None, :, :]  # (..., K, V, n, n)
     AX = AN @ X[..., :, None, :, :]
-    rate = np.einsum("rd,...kdab->...krab", model.rates, dX)  # (..., K, R, n, n)
+    if rates is None:
+        rate = np.einsum("rd,...kdab->...krab", model.rates, dX)  # (..., K, R, n, n)
+    else:
+        rate = np.einsum("krd,...kdab->...krab", np.asarray(rates, dtype=float), dX)
     E = (AX + np.swapaxes(AX, -1, -2))[..., :, :, None, :, :] - rate[..., :, None, :, :, :]
     E = E - (model.B2 @ model.B2.T)
     K, V, R = E.shape[-5], E.shape[-4], E.shape[-3]

@@ -1,10 +1,21 @@
-"""An affine LMI program in cvxpy, built once and re-solved with new coefficients.
+"""Solving an LMI program by one of four routes, with one failure contract.
 
-``min c' theta`` subject to groups of LMIs ``F0 + sum_v theta_v F_v <= 0``: each group is one
-batched PSD constraint whose coefficients enter as a *sparse* :class:`cvxpy.Parameter`
-(pattern fixed at construction), so a new solve re-uses the compiled problem (DPP) instead
-of re-canonicalising. Robot-agnostic; used by the X-N iteration
-(:mod:`replicate.controllers.xn_iteration`).
+``min c' theta`` subject to groups of LMIs ``F0 + sum_v theta_v F_v <= 0``, given as a
+:class:`~replicate.controllers.congruence_lmi.CongruenceProgram`. :class:`ProgramSolver`
+solves it with
+
+* ``SCHUR_IPM`` -- :mod:`replicate.controllers.hsd_ipm` on the structured Schur complement
+  (no dense coefficients are formed);
+* ``CLARABEL`` or ``SCS`` through cvxpy -- :class:`AffineLMIProgram`: each group is one
+  batched PSD constraint whose dense coefficients enter as a *sparse*
+  :class:`cvxpy.Parameter` (pattern fixed at construction), so a new solve re-uses the
+  compiled problem (DPP) instead of re-canonicalising;
+* ``CLARABEL_DIRECT`` -- the same conic problem assembled for Clarabel with
+  :mod:`scipy.sparse`, without cvxpy (:func:`solve_clarabel_direct`).
+
+Whatever the route, a status other than optimal raises
+:class:`~replicate.controllers.base.SynthesisError` naming the status and the settings.
+Robot-agnostic; used by the X-N iteration (:mod:`replicate.controllers.xn_iteration`).
 
 Examples
 --------
@@ -26,18 +37,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from replicate.controllers.base import SolverInfo, SynthesisError
+from replicate.controllers.congruence_lmi import CongruenceProgram, sym_units
 
-__all__ = ["AffineLMIProgram", "sym_units"]
+__all__ = ["AffineLMIProgram", "ProgramSolver", "solve_clarabel_direct", "sym_units",
+           "SOLVERS"]
 
-
-def sym_units(n: int) -> np.ndarray:
-    """Unit symmetric matrices for the upper-triangle free entries: (n(n+1)/2, n, n)."""
-    iu = np.triu_indices(n)
-    E = np.zeros((len(iu[0]), n, n))
-    t = np.arange(len(iu[0]))
-    E[t, iu[0], iu[1]] = 1.0
-    E[t, iu[1], iu[0]] = 1.0
-    return E
+SOLVERS = ("SCHUR_IPM", "CLARABEL", "CLARABEL_DIRECT", "SCS")
+"""The solver routes; ``CLARABEL_DIRECT`` takes the options of ``CLARABEL``."""
 
 
 @dataclass
@@ -150,3 +156,127 @@ class AffineLMIProgram:
                 f"(objective {self.problem.value}); settings {opts}"
             )
         return np.array(self.theta.value, dtype=float), info
+
+
+def _svec_index(s: int):
+    """Clarabel's PSD-triangle order (upper triangle by columns) and its sqrt(2) weights."""
+    rows, cols = [], []
+    for j in range(s):
+        for i in range(j + 1):
+            rows.append(i)
+            cols.append(j)
+    r, c = np.array(rows), np.array(cols)
+    return r, c, np.where(r == c, 1.0, np.sqrt(2.0))
+
+
+_CLARABEL_STATUS = {"Solved": "optimal", "PrimalInfeasible": "infeasible",
+                    "DualInfeasible": "unbounded", "AlmostSolved": "optimal_inaccurate",
+                    "AlmostPrimalInfeasible": "infeasible_inaccurate",
+                    "AlmostDualInfeasible": "unbounded_inaccurate",
+                    "MaxIterations": "max_iterations", "MaxTime": "max_time",
+                    "NumericalError": "numerical_error", "InsufficientProgress":
+                    "insufficient_progress"}
+
+
+def solve_clarabel_direct(arrays, c, options: dict | None = None, *, label: str = ""):
+    """``min c' theta`` s.t. ``F0 + sum theta_v F_v <= 0`` (arrays (J, nvar+1, s, s) per
+    group) assembled for Clarabel with scipy.sparse: ``A theta + s = b``, ``s`` in PSD
+    triangle cones with ``A = svec(F_v)``, ``b = -svec(F0)``.
+
+    Returns ``(theta, SolverInfo)``; raises :class:`SynthesisError` unless solved.
+    """
+    import clarabel
+    import scipy.sparse as sp
+
+    t0 = time.perf_counter()
+    c = np.asarray(c, dtype=float)
+    blocks, rhs, cones = [], [], []
+    for F in arrays:
+        J, nv1, s, _ = F.shape
+        r, col, w = _svec_index(s)
+        V = F[:, :, r, col] * w  # (J, nvar + 1, s(s+1)/2)
+        blocks.append(sp.csc_array(V[:, 1:].transpose(0, 2, 1).reshape(-1, nv1 - 1)))
+        rhs.append(-V[:, 0].reshape(-1))
+        cones += [clarabel.PSDTriangleConeT(s)] * J
+    A = sp.vstack(blocks, format="csc")
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    for key, value in (options or {}).items():
+        setattr(settings, key, value)
+    t1 = time.perf_counter()
+    sol = clarabel.DefaultSolver(sp.csc_array((c.size, c.size)), c, A, np.concatenate(rhs),
+                                 cones, settings).solve()
+    t2 = time.perf_counter()
+    status = _CLARABEL_STATUS.get(str(sol.status).split(".")[-1], str(sol.status))
+    info = SolverInfo(solver="CLARABEL_DIRECT", status=status, iterations=int(sol.iterations),
+                      solve_time_s=float(sol.solve_time), setup_time_s=t1 - t0,
+                      extra={"wall_time_s": t2 - t0, "build_time_s": t1 - t0})
+    if status != "optimal":
+        raise SynthesisError(f"{label}: solver CLARABEL_DIRECT returned status {status!r} "
+                             f"(objective {sol.obj_val}); settings {options}")
+    return np.array(sol.x, dtype=float), info
+
+
+class ProgramSolver:
+    """Solves the programs of an iteration by one route, compiling cvxpy programs once per
+    kind (``X``, ``centre``, ``N``) and re-solving them with new coefficients.
+
+    Parameters
+    ----------
+    solver : str
+        One of :data:`SOLVERS`.
+    options : dict
+        The route's settings (``SCHUR_IPM``: the keywords of
+        :func:`replicate.controllers.hsd_ipm.solve`; otherwise the solver's own options).
+    """
+
+    def __init__(self, solver: str, options: dict | None = None) -> None:
+        if solver not in SOLVERS:
+            raise ValueError(f"solver = {solver!r}: expected one of {', '.join(SOLVERS)}")
+        self.solver, self.options = solver, dict(options or {})
+        self.programs: dict[str, AffineLMIProgram] = {}
+
+    def solve(self, kind: str, program: CongruenceProgram, generic=None, *,
+              label: str = "") -> tuple[np.ndarray, SolverInfo]:
+        """``(theta, info)`` of ``program``; ``generic()`` returns a program of the same
+        kind with generic data (its sparsity pattern is compiled into the cvxpy route).
+
+        Raises
+        ------
+        SynthesisError
+            If the status is not optimal.
+        """
+        if self.solver == "SCHUR_IPM":
+            return self._schur(program, label)
+        t0 = time.perf_counter()
+        arrays = program.dense()
+        if self.solver == "CLARABEL_DIRECT":
+            theta, info = solve_clarabel_direct(arrays, program.c, self.options, label=label)
+        else:
+            if kind not in self.programs:
+                other = (generic or (lambda: program))().dense()
+                pattern = [(a[:, 1:] != 0.0) | (b[:, 1:] != 0.0)
+                           for a, b in zip(arrays, other, strict=True)]
+                self.programs[kind] = AffineLMIProgram(pattern, program.c)
+            theta, info = self.programs[kind].solve(arrays, self.solver, self.options,
+                                                    label=label)
+        dense_s = time.perf_counter() - t0 - info.extra["wall_time_s"]
+        info.extra["build_time_s"] += max(dense_s, 0.0)
+        return theta, info
+
+    def _schur(self, program, label):
+        from replicate.controllers import hsd_ipm
+
+        t0 = time.perf_counter()
+        res = hsd_ipm.solve(program, **self.options)
+        wall = time.perf_counter() - t0
+        info = SolverInfo(solver="SCHUR_IPM", status=res.status, iterations=res.iterations,
+                          solve_time_s=res.solve_time_s,
+                          extra={"wall_time_s": wall, "build_time_s": 0.0,
+                                 "pres": res.pres, "dres": res.dres, "gap": res.gap})
+        if res.status != "optimal":
+            raise SynthesisError(
+                f"{label}: solver SCHUR_IPM returned status {res.status!r} after "
+                f"{res.iterations} iterations (primal residual {res.pres:.3g}, dual residual "
+                f"{res.dres:.3g}, gap {res.gap:.3g}); settings {self.options}")
+        return res.x, info

@@ -48,7 +48,7 @@ import numpy as np
 
 from replicate import model
 from replicate.controllers.base import SynthesisResult
-from replicate.controllers.mjls import MJLS
+from replicate.controllers.mjls import MJLS, spectral_radius_L
 from replicate.controllers.mjls import synthesize as mjls_synthesize
 from replicate.linearize import linearize
 from replicate.partition import PARTITIONS
@@ -60,6 +60,8 @@ __all__ = [
     "N_MODES",
     "CONVENTIONS",
     "MarkovModel",
+    "RHO_L_MEANING",
+    "mode_symmetry",
     "linearization_points",
     "operation_point",
     "mode_of",
@@ -78,11 +80,35 @@ N_STATE = 2 * N_JOINTS
 CONVENTIONS = (
     "x = [q - q^d; dq - dq^d] (joint-indexed, 6 states; joints outside q_c: zero rows and "
     "columns in A, B, C, K except A's diagonal = 1 for padding = hold, 0 for zero); "
-    "tau = u - K x with K = [K_P K_D] embedded (rows: active joints, columns: q_c); "
+    "tau = u - K x with K = [K_P K_D] embedded for sign = consistent, -[K_P K_D] for "
+    "sign = printed (rows: active joints, columns: q_c); "
     "x(k+1) = A x + B u + W w, z = C x + D u with z = [e_c; tau] (C = [[I_c, 0], [-K]], "
-    "D = [0; I3]) for performance_output = torque; W = B; u = F x at mode "
+    "D = [0; I3]) for performance_output = torque, z = [e_c; u] (C = [[I_c, 0], [0]]) for "
+    "input; W = disturbance_scale * B; u = F x at mode "
     "8 * phase + point (phase 0 AAA, 1 APA_u, 2 APA_l; point of Table III)."
 )
+
+
+RHO_L_MEANING = (
+    "rho_L: r_sigma of the operator L of condition iii), built on A_i + B_i F_i + "
+    "W_i G_i / gamma, the closed loop under the worst-case disturbance w = G x / gamma; "
+    "rho_closed_loop: r_sigma of the actual closed loop A_i + B_i F_i (w = 0); "
+    "rho_pd_only: r_sigma of A_i (u = 0, the preliminary PD alone)."
+)
+
+
+def mode_symmetry() -> list[int]:
+    """The symmetry of the 24 modes (0-based permutation): Table III points ``p`` and
+    ``p xor 1`` (only q1 differs) swapped in every phase.
+
+    ``M`` does not depend on ``q1`` (Appendix), so the two points have the same model, and
+    the transition matrix (37) treats the points of a phase alike; the LMI oracle uses it
+    to halve its size (:func:`replicate.controllers.mjls_lmi.lump`, which checks it).
+
+    >>> mode_symmetry()[:4], mode_symmetry()[16:18]
+    ([1, 0, 3, 2], [17, 16])
+    """
+    return [N_POINTS * (k // N_POINTS) + ((k % N_POINTS) ^ 1) for k in range(N_MODES)]
 
 
 def linearization_points(points_deg) -> np.ndarray:
@@ -135,11 +161,13 @@ def _matrix(value, key: str, shape: tuple[int, int]) -> np.ndarray:
 
 REQUIRED_KEYS = ("Ts", "points_deg", "area_boundary_deg", "gamma_bisection_tol",
                  "gamma_max", "riccati_tol", "riccati_max_iter", "pd_discretization",
-                 "performance_output", "padding", "pd_gains")
+                 "performance_output", "padding", "pd_gains", "sign", "disturbance_scale",
+                 "reading")
 """Keys of the ``markov`` config slice (defaults: ``config/schema.yaml``)."""
 
 CHOICES = {"pd_discretization": ("sampled", "continuous"),
-           "performance_output": ("torque", "input"), "padding": ("hold", "zero")}
+           "performance_output": ("torque", "input"), "padding": ("hold", "zero"),
+           "sign": ("consistent", "printed")}
 
 
 def check_params(cfg: dict) -> dict:
@@ -166,7 +194,7 @@ def check_params(cfg: dict) -> dict:
         raise ValueError(f"markov: keys {missing} missing (the validated configuration "
                          "holds every key; see config/schema.yaml for the defaults)")
     out = dict(cfg)
-    for key in ("Ts", "gamma_max", "riccati_tol", "gamma_bisection_tol"):
+    for key in ("Ts", "gamma_max", "riccati_tol", "gamma_bisection_tol", "disturbance_scale"):
         v = out[key]
         if isinstance(v, bool) or not isinstance(v, int | float) or not (
                 math.isfinite(v) and v > 0):
@@ -190,6 +218,8 @@ def check_params(cfg: dict) -> dict:
     for key, allowed in CHOICES.items():
         if out[key] not in allowed:
             raise ValueError(f"markov.{key} = {out[key]!r}: must be one of {list(allowed)}")
+    if not isinstance(out["reading"], str) or not out["reading"]:
+        raise ValueError(f"markov.reading = {out['reading']!r}: must be a reading's name")
     out["pd_gains"] = _check_pd_gains(out["pd_gains"])
     return out
 
@@ -284,7 +314,8 @@ def build_markov_model(cfg: dict, P, params: model.ArmParameters) -> MarkovModel
     modes = [_mode(PARTITIONS[ph], pts[p], cfg["pd_gains"][ph], cfg, params)
              for ph in PHASES for p in range(N_POINTS)]
     A, B, K, C, D = (np.stack(m) for m in zip(*modes, strict=True))
-    system = MJLS(A=A, B=B, W=B.copy(), C=C, D=D, P=P)
+    # W = s B: the disturbance enters as a torque, eq. (36), scaled by disturbance_scale
+    system = MJLS(A=A, B=B, W=cfg["disturbance_scale"] * B, C=C, D=D, P=P)
     return MarkovModel(system=system, K=K, q_lin=np.tile(pts, (len(PHASES), 1)),
                        phase_index=np.repeat(np.arange(len(PHASES)), N_POINTS),
                        point=np.tile(np.arange(1, N_POINTS + 1), len(PHASES)),
@@ -293,10 +324,17 @@ def build_markov_model(cfg: dict, P, params: model.ArmParameters) -> MarkovModel
 
 def _mode(part, q0, pd: dict, cfg: dict, params) -> tuple[np.ndarray, ...]:
     """``A, B, K, C, D`` of one mode: the phase's linearization at ``q0``, sampled with a
-    ZOH, with the preliminary PD, embedded in the joint-indexed 6-state model (A-MJ-1..3)."""
+    ZOH, with the preliminary PD, embedded in the joint-indexed 6-state model (A-MJ-1..3).
+
+    ``K`` is the embedded gain of ``tau = u - K x``: ``[K_P K_D]`` for ``sign =
+    "consistent"``, ``-[K_P K_D]`` for ``"printed"`` (the printed ``+M^-1 K_P`` of A~,
+    A-MJ-1), so that the design model is the arm's linearization under the applied law.
+    """
     c, a = list(part.controlled), list(part.active)
     idx = c + [N_JOINTS + j for j in c]  # joint-indexed embedding of x_c
     Kred = np.hstack((np.asarray(pd["KP"]), np.asarray(pd["KD"])))
+    if cfg["sign"] == "printed":
+        Kred = -Kred  # A~ = A + B [K_P K_D] (VII-A, printed): tau = u + [K_P K_D] x
     lin = linearize(part, q0, params)
     if cfg["pd_discretization"] == "sampled":
         Ad, Bd = _zoh(lin.A, lin.B, cfg["Ts"])
@@ -315,7 +353,7 @@ def _mode(part, q0, pd: dict, cfg: dict, params) -> tuple[np.ndarray, ...]:
     C[c, c] = 1.0  # z_1 = e_c (positions of the controlled joints)
     if cfg["performance_output"] == "torque":
         C[N_JOINTS:, :] = -K  # z_2 = tau = u - K x
-    D[N_JOINTS:, :] = np.eye(N_JOINTS)
+    D[N_JOINTS:, :] = np.eye(N_JOINTS)  # input: z_2 = u, C'D = 0 (VII-B normalisation)
     return A, B, K, C, D
 
 
@@ -387,7 +425,7 @@ def controller_from_gains(path, phase: str, arm=None) -> MarkovController:
 
 
 def synthesize(cfg: dict, P, arm: model.ArmParameters, *,
-               transition_source: str = "") -> SynthesisResult:
+               transition_source: str = "", arm_source: str = "") -> SynthesisResult:
     """The Markov-jump H-infinity design of Section VII: model, bisection, gains.
 
     Parameters
@@ -398,8 +436,15 @@ def synthesize(cfg: dict, P, arm: model.ArmParameters, *,
         Transition matrix of eq. (37).
     arm : ArmParameters
         Table I.
-    transition_source : str
-        Where ``P`` was read from (recorded in the metadata).
+    transition_source, arm_source : str
+        Where ``P`` and ``arm`` were read from (recorded in the metadata).
+
+    Notes
+    -----
+    The metadata hold three mean-square stability radii (A-MJ-9): ``rho_L``, condition
+    iii)'s ``r_sigma(L)`` of ``A_i + B_i F_i + W_i G_i / gamma`` (the loop under the
+    worst-case disturbance); ``rho_closed_loop``, ``r_sigma`` of the actual closed loop
+    ``A_i + B_i F_i``; and ``rho_pd_only``, that of the preliminary PD alone (``u = 0``).
 
     Raises
     ------
@@ -414,7 +459,17 @@ def synthesize(cfg: dict, P, arm: model.ArmParameters, *,
                           gamma_max=cfg["gamma_max"], riccati_tol=cfg["riccati_tol"],
                           max_iter=cfg["riccati_max_iter"])
     res.info.setup_time_s = t_model
+    gains, meta = _gains_and_metadata(mm, res, arm, transition_source, arm_source)
+    return SynthesisResult("markovian", "all", res.gamma, gains, res.info, meta,
+                           design=(mm, res))
+
+
+def _gains_and_metadata(mm: MarkovModel, res, arm, transition_source: str,
+                        arm_source: str) -> tuple[dict, dict]:
+    """The tidy gains and the metadata of the Markov design (see :func:`synthesize`)."""
+    cfg = mm.settings
     s = mm.system
+    rho_pd = spectral_radius_L(s.A, s.P)  # u = 0: the preliminary PD alone
     gains = {
         "A": s.A, "B": s.B, "W": s.W, "C": s.C, "D": s.D,
         "F": res.F, "X": res.X, "K": mm.K, "Gw": res.G, "P": s.P,
@@ -428,6 +483,10 @@ def synthesize(cfg: dict, P, arm: model.ArmParameters, *,
         "paper": "Siqueira & Terra 2004, Section VII",
         "solver": res.info.as_dict(),
         "rho_L": res.rho_L,
+        "rho_L_meaning": RHO_L_MEANING,
+        "rho_closed_loop": res.rho_closed_loop,
+        "rho_pd_only": rho_pd,
+        "gamma_lower": res.info.extra["gamma_lower"],
         "Ts": cfg["Ts"],
         "conventions": CONVENTIONS,
         "phase_order": list(PHASES),
@@ -437,10 +496,14 @@ def synthesize(cfg: dict, P, arm: model.ArmParameters, *,
         "pd_discretization": cfg["pd_discretization"],
         "performance_output": cfg["performance_output"],
         "padding": cfg["padding"],
+        "sign": cfg["sign"],
+        "disturbance_scale": cfg["disturbance_scale"],
+        "pd_gains": cfg["pd_gains"],
+        "reading": cfg["reading"],  # the reading's name (replicate.markov_readings)
         "transition_source": transition_source,
+        "arm_source": arm_source,
         "arm_parameters": {k: list(getattr(arm, k)) for k in ("m", "I", "L", "lc", "F")},
         "k_index": "k = mode - 1 (modes 1-8 AAA, 9-16 APA_u, 17-24 APA_l)",
         "bisection": res.history,
     }
-    return SynthesisResult("markovian", "all", res.gamma, gains, res.info, meta,
-                           design=(mm, res))
+    return gains, meta

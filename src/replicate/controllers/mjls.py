@@ -381,10 +381,11 @@ class MJLSHinfResult:
     X: np.ndarray
     G: np.ndarray
     gamma: float
-    rho_L: float
+    rho_L: float  # r_sigma(L) of condition iii): A + B F + W G / gamma (worst-case w)
     cond_i_margin: float
     info: SolverInfo
     history: list = field(default_factory=list)
+    rho_closed_loop: float = float("nan")  # r_sigma of the actual closed loop A + B F
 
 
 def synthesize(
@@ -399,7 +400,8 @@ def synthesize(
 
     At each trial gamma :func:`coupled_riccati` solves condition ii) (warm-started from
     the solution at the upper bound); a trial is feasible when it converges and i), iii)
-    hold. The gains are those at the upper end ``hi`` of the final bracket.
+    hold. The gains are those at the upper end ``hi`` of the final bracket. ``rho_L`` is
+    iii)'s ``r_sigma(L)`` (worst-case w), ``rho_closed_loop`` that of ``A + B F``.
 
     Raises
     ------
@@ -415,6 +417,8 @@ def synthesize(
     >>> res = synthesize(s, gamma_tol=1e-4)
     >>> res.info.extra["gamma_lower"] < 1.56205 < res.gamma, bool(res.rho_L < 1)
     (True, True)
+    >>> bool(abs(res.rho_closed_loop - (1.2 + res.F[0, 0, 0]) ** 2) < 1e-9)
+    True
     """
     settings = {"gamma_tol": gamma_tol, "gamma_max": gamma_max, "riccati_tol": riccati_tol,
                 "max_iter": max_iter}
@@ -431,21 +435,29 @@ def synthesize(
             f"Markov H-infinity synthesis: status {best.status!r} after {best.iterations} "
             f"iterations at gamma = gamma_max = {gamma_max:g}; settings {settings}")
     hi, lo, best = _bisect(trial, gamma_max, best, gamma_tol)
-    rho = spectral_radius_L(best.Acl, sys.P)
-    if not rho < 1.0:  # pragma: no cover - the bisection only keeps stabilizing trials
-        raise SynthesisError(
-            f"Markov H-infinity synthesis: r_sigma(L) = {rho:.6g} >= 1 at gamma = {hi:g}; "
-            f"settings {settings}")
+    rho, rho_cl = _radii(sys, best, hi, settings)
     info = SolverInfo(
         solver="coupled-riccati value iteration + gamma bisection", status="optimal",
         iterations=sum(h["iterations"] for h in history),
         solve_time_s=time.perf_counter() - t0,
         extra={"gamma_lower": lo, "bisection_steps": len(history),
                "iterations_final": best.iterations, "residual": best.residual, "rho_L": rho,
+               "rho_closed_loop": rho_cl,
                "cond_i_margin": best.cond_i_margin, "dead_inputs_per_mode": list(prep.dead),
                **settings})
     return MJLSHinfResult(F=best.F, X=best.X, G=best.G, gamma=hi, rho_L=rho,
-                          cond_i_margin=best.cond_i_margin, info=info, history=history)
+                          cond_i_margin=best.cond_i_margin, info=info, history=history,
+                          rho_closed_loop=rho_cl)
+
+
+def _radii(sys: MJLS, best: RiccatiOutcome, hi: float, settings: dict):
+    """``r_sigma(L)`` of condition iii) (worst-case w) and ``r_sigma`` of ``A + B F``."""
+    rho = spectral_radius_L(best.Acl, sys.P)
+    if not rho < 1.0:  # pragma: no cover - the bisection only keeps stabilizing trials
+        raise SynthesisError(
+            f"Markov H-infinity synthesis: r_sigma(L) = {rho:.6g} >= 1 at gamma = {hi:g}; "
+            f"settings {settings}")
+    return rho, spectral_radius_L(sys.A + sys.B @ best.F, sys.P)
 
 
 def _bisect(trial, hi: float, best: RiccatiOutcome, gamma_tol: float):

@@ -2,11 +2,17 @@
 
 * :func:`lmi_synthesis`: the state-feedback synthesis LMIs (bounded-real lemma for MJLS,
   with ``Q_i = P_i^-1`` and ``L_i = F_i Q_i``), optionally minimising gamma;
-* :func:`lmi_closed_loop_norm`: the H-infinity norm of a given closed loop ``u = F_i x``.
+* :func:`lmi_closed_loop_norm`: the H-infinity norm of a given closed loop ``u = F_i x``;
+* :func:`bounded_real_margin`: the closed-loop bounded-real inequality evaluated in numpy,
+  the after-check of a result the solver calls ``optimal_inaccurate``;
+* :func:`lump`: the exact reduction of an MJLS by a symmetry of its modes.
 
-Both are written with ``cvxpy.bmat`` blocks that mirror the matrix inequalities and solved
-with Clarabel by default; they serve as the independent oracle of
-:func:`replicate.controllers.mjls.synthesize`.
+Each mode's synthesis LMI is assembled as one sparse affine map of the decision vector
+(``vec M_i = T_i x + c_i``), so cvxpy canonicalises 24 matrix products instead of hundreds
+of ``bmat`` blocks; the solver (Clarabel by default) is the independent oracle of
+:func:`replicate.controllers.mjls.synthesize`. A result returned as ``optimal_inaccurate``
+is accepted only if its own certificate passes :func:`bounded_real_margin`; otherwise
+:class:`LMIInaccurateError` (a :class:`~replicate.controllers.base.SynthesisError`).
 
 Examples
 --------
@@ -25,28 +31,208 @@ import warnings
 
 import numpy as np
 
+from replicate.controllers.base import SynthesisError
 from replicate.controllers.mjls import MJLS
 
-__all__ = ["lmi_synthesis", "lmi_closed_loop_norm"]
+__all__ = ["LMIInaccurateError", "lmi_synthesis", "lmi_closed_loop_norm",
+           "bounded_real_margin", "check_symmetry", "lump"]
+
+CHECK_TOL = 1e-6
+"""Relative tolerance of the after-check of an ``optimal_inaccurate`` result."""
 
 
-def _solve_quietly(prob, solver: str) -> None:
+class LMIInaccurateError(SynthesisError):
+    """The solver returned ``optimal_inaccurate`` and the certificate fails the check."""
+
+
+def _solve_quietly(prob, solver: str, options: dict | None = None) -> None:
     """Solve a cvxpy problem; an "inaccurate" outcome is reported in ``prob.status``."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        prob.solve(solver=_lmi_solver(solver))
-
-
-def _lmi_solver(solver: str):
     import cvxpy as cp
 
-    return getattr(cp, solver)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        prob.solve(solver=getattr(cp, solver), **(options or {}))
 
 
-# long: the block rows of the bounded-real LMI are written out as cvxpy.bmat blocks that
-# mirror the matrix inequality of the docstring, one block row per line group
+def bounded_real_margin(sys: MJLS, F, P, gamma: float) -> float:
+    """Smallest eigenvalue, relative to ``max(1, max|P|)``, of the closed-loop
+    bounded-real matrices of every mode (positive: ``u = F_i x`` achieves ``gamma``)::
+
+        [ P_i - Acl' E_i(P) Acl - Ccl' Ccl      -Acl' E_i(P) W      ]
+        [ -W' E_i(P) Acl                        g I - W' E_i(P) W   ]  > 0,   P_i > 0
+
+    with ``Acl = A_i + B_i F_i``, ``Ccl = C_i + D_i F_i``, ``g = gamma^2``.
+
+    >>> s = MJLS(A=[[[0.5]]], B=[[[1.0]]], W=[[[1.0]]], C=[[[1.0], [0.0]]],
+    ...          D=[[[0.0], [1.0]]], P=[[1.0]])
+    >>> bounded_real_margin(s, [[[0.0]]], [[[4.0]]], 3.0) > 0   # norm 2 < 3
+    True
+    """
+    F, P = np.asarray(F, dtype=float), np.asarray(P, dtype=float)
+    Acl, Ccl = sys.A + sys.B @ F, sys.C + sys.D @ F
+    E = np.tensordot(sys.P, P, axes=(1, 0))
+    r = sys.W.shape[2]
+    worst = math.inf
+    for i in range(sys.N):
+        AE = Acl[i].T @ E[i]
+        M = np.block([[P[i] - AE @ Acl[i] - Ccl[i].T @ Ccl[i], -AE @ sys.W[i]],
+                      [-sys.W[i].T @ AE.T, gamma**2 * np.eye(r) - sys.W[i].T @ E[i] @ sys.W[i]]])
+        worst = min(worst, float(np.linalg.eigvalsh(0.5 * (M + M.T)).min()),
+                    float(np.linalg.eigvalsh(P[i]).min()))
+    return worst / max(1.0, float(np.abs(P).max()))
+
+
+def check_symmetry(sys: MJLS, perm) -> np.ndarray:
+    """Check that ``perm`` (a permutation of the modes, 0-based) is a symmetry of ``sys``.
+
+    A symmetry maps every mode to one with the same ``A, B, W, C, D`` and leaves the chain
+    unchanged, ``P[perm][:, perm] = P``. Then the convex synthesis LMI has an optimal
+    solution that is invariant under it (the average over the group is feasible), which
+    makes :func:`lump` exact. Raises ``ValueError`` naming the first mode that breaks it.
+    """
+    perm = np.asarray(perm, dtype=int)
+    if sorted(perm.tolist()) != list(range(sys.N)):
+        raise ValueError(f"symmetry {perm.tolist()}: not a permutation of 0..{sys.N - 1}")
+    for key in "ABWCD":
+        arr = getattr(sys, key)
+        bad = np.flatnonzero(np.abs(arr[perm] - arr).max(axis=(1, 2))
+                             > 1e-12 * max(1.0, float(np.abs(arr).max())))
+        if bad.size:
+            raise ValueError(f"symmetry: mode {bad[0] + 1} and mode {perm[bad[0]] + 1} have "
+                             f"different {key}")
+    if np.abs(sys.P[np.ix_(perm, perm)] - sys.P).max() > 1e-12:
+        raise ValueError("symmetry: the transition matrix is not invariant under it")
+    return perm
+
+
+def _orbits(N: int, perms) -> np.ndarray:
+    """Orbit index of each mode under the group generated by ``perms`` (union-find)."""
+    parent = list(range(N))
+
+    def root(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for perm in perms:
+        for a, b in enumerate(perm):
+            parent[root(a)] = root(int(b))
+    roots = [root(a) for a in range(N)]
+    first = {r: k for k, r in enumerate(dict.fromkeys(roots))}
+    return np.array([first[r] for r in roots])
+
+
+def lump(sys: MJLS, perms) -> tuple[MJLS, np.ndarray]:
+    """The MJLS of the orbits of the symmetries ``perms`` and the orbit of each mode.
+
+    Mode ``I`` of the lumped system has the (common) matrices of its members and the
+    transition ``P^[I, J] = sum_{j in J} p_ij`` (any ``i`` in ``I``; a symmetry makes it
+    the same for all). Its synthesis LMI is exactly the full LMI restricted to solutions
+    equal on each orbit (the successor blocks of one orbit merge into one), and by
+    :func:`check_symmetry` that restriction keeps the optimum.
+
+    >>> s = MJLS(A=[[[0.5]], [[0.5]]], B=[[[1.0]]] * 2, W=[[[1.0]]] * 2,
+    ...          C=[[[1.0], [0.0]]] * 2, D=[[[0.0], [1.0]]] * 2, P=[[0.3, 0.7], [0.7, 0.3]])
+    >>> small, orbit = lump(s, [[1, 0]])
+    >>> small.N, orbit.tolist(), small.P.tolist()
+    (1, [0, 0], [[1.0]])
+    """
+    perms = [check_symmetry(sys, p) for p in perms]
+    orbit = _orbits(sys.N, perms)
+    reps = [int(np.flatnonzero(orbit == k)[0]) for k in range(orbit.max() + 1)]
+    Ph = np.zeros((len(reps), len(reps)))
+    for k, i in enumerate(reps):
+        np.add.at(Ph[k], orbit, sys.P[i])
+    small = MJLS(A=sys.A[reps], B=sys.B[reps], W=sys.W[reps], C=sys.C[reps],
+                 D=sys.D[reps], P=Ph)
+    return small, orbit
+
+
+def _svec_basis(n: int):
+    """Sparse ``(n*n, n(n+1)/2)``: column-major vec of a symmetric matrix from its
+    lower-triangle entries."""
+    import scipy.sparse as sp
+
+    rows, cols, k = [], [], 0
+    for c in range(n):
+        for r in range(c, n):
+            rows += [c * n + r] + ([r * n + c] if r != c else [])
+            cols += [k] * (2 if r != c else 1)
+            k += 1
+    return sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n * n, k))
+
+
+def _place(S: int, r0: int, c0: int, p: int, q: int, mirror: bool = False):
+    """Sparse ``(S*S, p*q)``: puts the column-major vec of a ``p x q`` block at row
+    ``r0``, column ``c0`` of an ``S x S`` matrix, and with ``mirror`` its transpose at
+    ``(c0, r0)`` as well."""
+    import scipy.sparse as sp
+
+    a, b = np.tile(np.arange(p), q), np.repeat(np.arange(q), p)
+    big = [(c0 + b) * S + r0 + a] + ([(r0 + a) * S + c0 + b] if mirror else [])
+    idx = np.concatenate(big)
+    return sp.csr_matrix((np.ones(idx.size), (idx, np.tile(np.arange(p * q), len(big)))),
+                         shape=(S * S, p * q))
+
+
+# long: one mode's bounded-real LMI, block by block as in the matrix of lmi_synthesis
+def _mode_lmi(sys: MJLS, i: int, SQ, SL, g_sel, gamma, eps: float):
+    """``(T_i, c_i, S)`` with ``vec M_i = T_i x + c_i`` for the LMI of :func:`lmi_synthesis`.
+
+    ``SQ[j]``, ``SL[j]`` map the decision vector to ``vec Q_j``, ``vec L_j``; ``g_sel`` to
+    ``g`` (None when gamma is fixed).
+    """
+    import scipy.sparse as sp
+
+    n, r, s = sys.n, sys.W.shape[2], sys.C.shape[1]
+    js = np.flatnonzero(sys.P[i] > 0)
+    k = js.size
+    sq = np.sqrt(sys.P[i, js])[:, None]
+    S, o = n + r + k * n + s, n + r
+    oz = o + k * n
+    In = sp.identity(n, format="csr")
+    AQ = sp.kron(In, sys.A[i]) @ SQ[i] + sp.kron(In, sys.B[i]) @ SL[i]  # A_i Q_i + B_i L_i
+    CQ = sp.kron(In, sys.C[i]) @ SQ[i] + sp.kron(In, sys.D[i]) @ SL[i]  # C_i Q_i + D_i L_i
+    succ = sp.kron(In, sp.kron(sq, In)) @ AQ  # kron(sqrt(p_i.), I) (A_i Q_i + B_i L_i)
+    T = _place(S, 0, 0, n, n) @ SQ[i] + _place(S, o, 0, k * n, n, True) @ succ
+    T = T + _place(S, oz, 0, s, n, True) @ CQ
+    for a, j in enumerate(js):  # diag_j(Q_j)
+        T = T + _place(S, o + a * n, o + a * n, n, n) @ SQ[j]
+    c = np.zeros((S, S))
+    Wc = np.kron(sq, sys.W[i])
+    c[o:oz, n:o], c[n:o, o:oz] = Wc, Wc.T
+    c[oz:, oz:] = np.eye(s)
+    c -= eps * np.eye(S)
+    if g_sel is None:
+        c[n:o, n:o] += float(gamma) ** 2 * np.eye(r)
+    else:
+        T = T + _place(S, n, n, r, r) @ sp.csr_matrix(np.eye(r).reshape(-1, 1, order="F")) \
+            @ g_sel
+    return T.tocsr(), c.ravel(order="F"), S
+
+
+def _selectors(N: int, n: int, m: int, with_g: bool):
+    import scipy.sparse as sp
+
+    d = n * (n + 1) // 2
+    nq, nl = N * d, N * m * n
+    nx = nq + nl + int(with_g)
+
+    def sel(start, length):
+        return sp.csr_matrix((np.ones(length), (np.arange(length), start + np.arange(length))),
+                             shape=(length, nx))
+
+    basis = _svec_basis(n)
+    SQ = [basis @ sel(i * d, d) for i in range(N)]
+    SL = [sel(nq + i * m * n, m * n) for i in range(N)]
+    return SQ, SL, (sel(nx - 1, 1) if with_g else None), nx
+
+
+# long: the problem assembly, the solve and the after-check of an inaccurate result
 def lmi_synthesis(
-    sys: MJLS, gamma: float | None = None, *, solver: str = "CLARABEL", eps: float = 1e-7
+    sys: MJLS, gamma: float | None = None, *, solver: str = "CLARABEL", eps: float = 1e-7,
+    symmetries=(), solver_options: dict | None = None,
 ) -> dict:
     """State-feedback H-infinity synthesis LMIs for the MJLS (independent of the Riccati).
 
@@ -58,68 +244,63 @@ def lmi_synthesis(
         [ sqrt(p_ij)(A_i Q_i + B_i L_i)  sqrt(p_ij) W_i  diag_j(Q_j)  0 ]
         [ C_i Q_i + D_i L_i  0  0                              I        ]
 
-    (``j`` over the modes with ``p_ij > 0``, ``g = gamma^2``). With ``gamma=None``, ``g``
-    is minimized.
+    (``j`` over the modes with ``p_ij > 0``, ``g = gamma^2``; the successor column is
+    ``kron(sqrt(p_i.), I) (A_i Q_i + B_i L_i)``). With ``gamma=None``, ``g`` is minimized.
+    ``symmetries`` (permutations of the modes, :func:`check_symmetry`) solve the exact
+    reduction :func:`lump` instead and expand its gains to every mode;
+    ``solver_options`` are passed to the solver (e.g. Clarabel's settings).
 
     Returns
     -------
     dict
         ``status`` (cvxpy status), ``feasible`` (bool), ``gamma`` (optimal or given),
-        ``F`` (N, m, n) or None, ``solve_time_s``, ``setup_time_s``.
+        ``F`` (N, m, n) or None, ``Q`` (N, n, n) or None, ``margin`` (the
+        :func:`bounded_real_margin` of the result, checked when inaccurate),
+        ``modes_solved``, ``solve_time_s``, ``setup_time_s``.
+
+    Raises
+    ------
+    LMIInaccurateError
+        If the solver says ``optimal_inaccurate`` and the certificate fails the check.
     """
     import cvxpy as cp
 
     t0 = time.perf_counter()
-    N, n, m, r = sys.N, sys.n, sys.B.shape[2], sys.W.shape[2]
-    s = sys.C.shape[1]
-    Qv = [cp.Variable((n, n), symmetric=True) for _ in range(N)]
-    Lv = [cp.Variable((m, n)) for _ in range(N)]
-    g = cp.Variable() if gamma is None else None
-    gval = g if g is not None else float(gamma) ** 2
+    full = sys
+    sys, orbit = lump(sys, symmetries) if len(symmetries) else (sys, np.arange(sys.N))
+    N, n, m = sys.N, sys.n, sys.B.shape[2]
+    SQ, SL, g_sel, nx = _selectors(N, n, m, gamma is None)
+    x = cp.Variable(nx)
     cons = []
     for i in range(N):
-        js = [j for j in range(N) if sys.P[i, j] > 0]
-        AQ = sys.A[i] @ Qv[i] + sys.B[i] @ Lv[i]
-        CQ = sys.C[i] @ Qv[i] + sys.D[i] @ Lv[i]
-        k = len(js)
-        rows = []
-        # column blocks: [x (n), w (r), next states (k n), z (s)]
-        top = [Qv[i], np.zeros((n, r))]
-        top += [math.sqrt(sys.P[i, j]) * AQ.T for j in js]
-        top += [CQ.T]
-        rows.append(top)
-        mid = [np.zeros((r, n)), gval * np.eye(r)]
-        mid += [math.sqrt(sys.P[i, j]) * sys.W[i].T for j in js]
-        mid += [np.zeros((r, s))]
-        rows.append(mid)
-        for a, j in enumerate(js):
-            row = [math.sqrt(sys.P[i, j]) * AQ, math.sqrt(sys.P[i, j]) * sys.W[i]]
-            row += [Qv[j] if b == a else np.zeros((n, n)) for b in range(k)]
-            row += [np.zeros((n, s))]
-            rows.append(row)
-        rows.append([CQ, np.zeros((s, r))] + [np.zeros((s, n))] * k + [np.eye(s)])
-        Mi = cp.bmat(rows)
-        size = n + r + k * n + s
-        cons.append(0.5 * (Mi + Mi.T) >> eps * np.eye(size))
-        cons.append(Qv[i] >> eps * np.eye(n))
-    obj = cp.Minimize(g) if g is not None else cp.Minimize(0)
-    prob = cp.Problem(obj, cons)
+        T, c, S = _mode_lmi(sys, i, SQ, SL, g_sel, gamma, eps)
+        M = cp.reshape(T @ x + c, (S, S), order="F")
+        cons.append(0.5 * (M + M.T) >> 0)
+    prob = cp.Problem(cp.Minimize(x[nx - 1]) if gamma is None else cp.Minimize(0), cons)
     t1 = time.perf_counter()
+    out = {"status": None, "feasible": False, "gamma": gamma, "F": None, "Q": None,
+           "margin": None, "modes_solved": N, "setup_time_s": t1 - t0}
     try:
-        _solve_quietly(prob, solver)
+        _solve_quietly(prob, solver, solver_options)
     except cp.error.SolverError as exc:
-        return {"status": f"solver_error: {exc}", "feasible": False, "gamma": gamma, "F": None,
-                "solve_time_s": time.perf_counter() - t1, "setup_time_s": t1 - t0}
-    t2 = time.perf_counter()
-    ok = prob.status in ("optimal", "optimal_inaccurate")
-    F = None
-    gam = gamma
-    if ok:
-        F = np.array([Lv[i].value @ np.linalg.inv(Qv[i].value) for i in range(N)])
-        if g is not None:
-            gam = math.sqrt(max(float(g.value), 0.0))
-    return {"status": prob.status, "feasible": ok, "gamma": gam, "F": F,
-            "solve_time_s": t2 - t1, "setup_time_s": t1 - t0}
+        out.update(status=f"solver_error: {exc}", solve_time_s=time.perf_counter() - t1)
+        return out
+    out.update(status=prob.status, solve_time_s=time.perf_counter() - t1)
+    if prob.status not in ("optimal", "optimal_inaccurate"):
+        return out
+    xv = np.asarray(x.value, dtype=float)
+    Q = np.array([(SQ[i] @ xv).reshape(n, n, order="F") for i in range(N)])[orbit]
+    L = np.array([(SL[i] @ xv).reshape(m, n, order="F") for i in range(N)])[orbit]
+    F = np.array([np.linalg.solve(Q[i].T, L[i].T).T for i in range(full.N)])
+    gam = math.sqrt(max(float(xv[-1]), 0.0)) if gamma is None else float(gamma)
+    margin = bounded_real_margin(full, F, np.linalg.inv(Q), gam * (1 + CHECK_TOL))
+    if prob.status == "optimal_inaccurate" and not margin > 0:
+        raise LMIInaccurateError(
+            f"MJLS LMI synthesis: status 'optimal_inaccurate' at gamma = {gam:.6g} and the "
+            f"closed-loop bounded-real check fails (relative margin {margin:.3g} at "
+            f"gamma (1 + {CHECK_TOL:g})); settings solver={solver}, eps={eps:g}")
+    out.update(feasible=True, gamma=gam, F=F, Q=Q, margin=margin)
+    return out
 
 
 def lmi_closed_loop_norm(sys: MJLS, F, *, solver: str = "CLARABEL", eps: float = 1e-9) -> dict:
@@ -136,6 +317,12 @@ def lmi_closed_loop_norm(sys: MJLS, F, *, solver: str = "CLARABEL", eps: float =
     -------
     dict
         ``status``, ``gamma`` (the norm, or None), ``solve_time_s``.
+
+    Raises
+    ------
+    LMIInaccurateError
+        If the solver says ``optimal_inaccurate`` and ``P`` fails
+        :func:`bounded_real_margin` at ``gamma (1 + CHECK_TOL)``.
     """
     import cvxpy as cp
 
@@ -165,8 +352,12 @@ def lmi_closed_loop_norm(sys: MJLS, F, *, solver: str = "CLARABEL", eps: float =
         return {"status": f"solver_error: {exc}", "gamma": None,
                 "solve_time_s": time.perf_counter() - t1}
     ok = prob.status in ("optimal", "optimal_inaccurate")
-    return {
-        "status": prob.status,
-        "gamma": math.sqrt(max(float(g.value), 0.0)) if ok else None,
-        "solve_time_s": time.perf_counter() - t1,
-    }
+    gam = math.sqrt(max(float(g.value), 0.0)) if ok else None
+    if prob.status == "optimal_inaccurate":
+        margin = bounded_real_margin(sys, F, np.array([p.value for p in Pv]),
+                                     gam * (1 + CHECK_TOL))
+        if not margin > 0:
+            raise LMIInaccurateError(
+                f"MJLS closed-loop norm: status 'optimal_inaccurate' at gamma = {gam:.6g} "
+                f"and the bounded-real check fails (relative margin {margin:.3g})")
+    return {"status": prob.status, "gamma": gam, "solve_time_s": time.perf_counter() - t1}

@@ -11,9 +11,11 @@ Interpretations (docs/assumptions.md, A-QLPV-*):
 
 * rho is a vector of tracking errors (``q2_err = q2 - q2^d`` ...) in rad / rad/s; at design
   time ``M`` and ``C`` are evaluated at ``q = design_q + rho`` for scheduled positions
-  (A-QLPV-2) and at ``dq`` with scheduled velocities equal to rho and the others zero
-  (``velocity.mode = zero``, the paper's LMI count) or at the vertices of a velocity box
-  (``velocity.mode = vertices``) (A-QLPV-3);
+  (A-QLPV-2) and at ``dq`` with scheduled velocities equal to rho and the others at the
+  vertices of a velocity box (``velocity.mode = vertices``: the stored, certified designs)
+  or zero (``velocity.mode = zero``: the paper's LMI count, made as the ``zero_velocity``
+  variant) (A-QLPV-3, A-QLPV-15); the controller flags samples outside the certified
+  envelope (A-QLPV-14);
 * ``N(rho) = sum g_i(rho) N_i r(rho)`` with ``r`` built from the scheduled states only
   (A-QLPV-4); duplicate basis functions are dropped (A-QLPV-5);
 * the literal problem has infimum gamma = 1, reached only with unbounded gain; the stored
@@ -25,224 +27,46 @@ Examples
 >>> from replicate.config import load_config
 >>> from replicate.model import nominal_parameters
 >>> cfg = load_config()
->>> params = {**cfg["quasi_lpv"]["AAA"], "solver": "CLARABEL", "seed": cfg["seed"]}
+>>> params = {**cfg["quasi_lpv"]["AAA"], "solver": "SCHUR_IPM", "seed": cfg["seed"]}
 >>> spec = parse_params("AAA", params)
->>> model, _ = build_model(spec, nominal_parameters())
+>>> model, _ = build_model(spec, nominal_parameters())  # 2^3 velocity vertices
 >>> model.n, model.m, model.frozen_A(np.zeros((1, 2))).shape
-(6, 2, (1, 1, 6, 6))
+(6, 2, (1, 8, 6, 6))
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-import re
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from replicate import model as arm
 from replicate.controllers import lmi, xn_iteration
+from replicate.controllers import quasi_lpv_envelope as envelope
 from replicate.controllers.base import STATUS_OK, SolverInfo, SynthesisResult
+from replicate.controllers.quasi_lpv_params import KEYS, DesignSpec, parse_params
 from replicate.partition import PARTITIONS, Partition, reduced_dynamics
 from replicate.state import error_state, velocity_first
+from replicate.vocabulary import QUASI_LPV_VARIANTS as VARIANTS
 
 __all__ = [
+    "KEYS",
     "DesignSpec",
     "parse_params",
     "build_model",
     "QuasiLPVDesign",
+    "VARIANTS",
     "design",
+    "certified_envelope",
     "synthesize",
     "gains_entries",
     "QuasiLPVController",
     "controller_from_gains",
     "summary",
 ]
-
-DEG = math.pi / 180.0
-_SCHED_RE = re.compile(r"^(d?)q([1-9])_err$")
-KEYS = (
-    "scheduling", "box_deg", "rate_deg_s", "basis", "n_basis", "L", "xn_iterations",
-    "velocity", "design_q_deg", "k_max", "infimum_k_max", "backoff", "lmi_margin",
-    "xn_rtol", "certificate", "Ts_s", "solver_options", "solver", "seed",
-)
-"""Keys of a design's parameters: the ``quasi_lpv.<phase>`` config slice (defaults in
-``config/schema.yaml``) plus ``solver`` and the project ``seed``, which the rule adds."""
-SOLVERS = ("CLARABEL", "SCS")
-
-
-# --------------------------------------------------------------------------- config
-@dataclass(frozen=True)
-class DesignSpec:
-    """Validated design parameters of one phase (SI units inside).
-
-    Built by :func:`parse_params` from the ``quasi_lpv.<phase>`` config slice.
-    """
-
-    phase: str
-    scheduling: tuple[str, ...]
-    sched: tuple[tuple[str, int], ...]  # ("q"|"dq", 0-based joint)
-    box: np.ndarray  # (m, 2) rad or rad/s
-    rate: np.ndarray  # (m,) symmetric bound on |rho_dot|
-    basis: tuple[str, ...]
-    n_basis: tuple[str, ...]
-    dropped: tuple[str, ...]
-    n_dropped: tuple[str, ...]
-    L: int
-    xn_iterations: int
-    velocity_mode: str
-    velocity_bound: np.ndarray  # (3,) rad/s
-    design_q: np.ndarray  # (3,) rad
-    k_max: float | None
-    infimum_k_max: float
-    backoff: float
-    lmi_margin: float
-    xn_rtol: float
-    refine: int
-    random_points: int
-    Ts: float
-    solver: str
-    solver_options: dict
-    seed: int
-    raw: dict = field(default_factory=dict)
-
-    @property
-    def m(self) -> int:
-        return len(self.scheduling)
-
-    @property
-    def x_min(self) -> float:
-        """Lower bound of X(rho): ``1 / k_max`` (or ``1 / infimum_k_max`` without a bound)."""
-        return 1.0 / (self.k_max if self.k_max is not None else self.infimum_k_max)
-
-
-def _num(key, value, *, positive=False, nonneg=False, integer=False, lo=None):
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be a number")
-    if integer and int(value) != value:
-        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be an integer")
-    if not math.isfinite(value):
-        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be finite")
-    if positive and not value > 0:
-        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be > 0")
-    if nonneg and value < 0:
-        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be >= 0")
-    if lo is not None and value < lo:
-        raise ValueError(f"quasi_lpv.{key} = {value!r}: must be >= {lo}")
-    return int(value) if integer else float(value)
-
-
-def _scheduling(phase: str, names) -> tuple[tuple[str, int], ...]:
-    """``("q" | "dq", 0-based joint)`` of each scheduling parameter ``q<j>_err``."""
-    part = PARTITIONS[phase]
-    if not names:
-        raise ValueError(f"quasi_lpv.{phase}.scheduling = []: at least one parameter")
-    if len(set(names)) != len(names):
-        raise ValueError(f"quasi_lpv.{phase}.scheduling = {list(names)}: a parameter repeats")
-    sched = []
-    for name in names:
-        mt = _SCHED_RE.match(str(name))
-        if mt is None or not 1 <= int(mt.group(2)) <= 3:
-            raise ValueError(f"quasi_lpv.{phase}.scheduling entry {name!r}: expected "
-                             "q<j>_err or dq<j>_err with j in 1..3")
-        joint = int(mt.group(2)) - 1
-        if joint not in part.controlled:
-            raise ValueError(
-                f"quasi_lpv.{phase}.scheduling entry {name!r}: joint {joint + 1} is not a "
-                f"controlled joint of {part.label}; rho must be part of the state x_c (6)")
-        sched.append(("dq" if mt.group(1) else "q", joint))
-    return tuple(sched)
-
-
-def _box_and_rate(phase: str, params: dict, sched) -> tuple[np.ndarray, np.ndarray]:
-    m = len(sched)
-    box = np.asarray(params["box_deg"], dtype=float)
-    if box.shape != (m, 2):
-        raise ValueError(f"quasi_lpv.{phase}.box_deg = {params['box_deg']!r}: needs {m} "
-                         "[lower, upper] pairs (one per scheduling parameter)")
-    if not np.all(np.isfinite(box)) or not np.all(box[:, 0] < box[:, 1]):
-        raise ValueError(f"quasi_lpv.{phase}.box_deg = {box.tolist()}: lower < upper, finite")
-    for (kind, _), (lo, hi), name in zip(sched, box, params["scheduling"], strict=True):
-        if kind == "q" and (lo <= -180 or hi >= 180):
-            raise ValueError(f"quasi_lpv.{phase}.box_deg for {name} = {[lo, hi]}: a position "
-                             "error box must lie inside (-180, 180) deg")
-    rate = np.asarray(params["rate_deg_s"], dtype=float)
-    if rate.shape != (m,) or not np.all(np.isfinite(rate)) or not np.all(rate > 0):
-        raise ValueError(f"quasi_lpv.{phase}.rate_deg_s = {params['rate_deg_s']!r}: needs {m} "
-                         "positive bounds on |rho_dot|")
-    return box * DEG, rate * DEG
-
-
-def _velocity(phase: str, vel: dict) -> tuple[str, np.ndarray]:
-    if vel["mode"] not in ("zero", "vertices"):
-        raise ValueError(f"quasi_lpv.{phase}.velocity.mode = {vel['mode']!r}: 'zero' or "
-                         "'vertices'")
-    vb = np.asarray(vel["bound_deg_s"], dtype=float)
-    if vb.shape != (3,) or not np.all(np.isfinite(vb)) or np.any(vb < 0):
-        raise ValueError(f"quasi_lpv.{phase}.velocity.bound_deg_s = {vb.tolist()}: three "
-                         "values >= 0")
-    return vel["mode"], vb * DEG
-
-
-def parse_params(phase: str, params: dict) -> DesignSpec:
-    """Check the parameters of one design (:data:`KEYS`) semantically; SI units inside.
-
-    Raises
-    ------
-    ValueError
-        Naming the key, the value and the rule it breaks (a missing key too: the
-        validated configuration holds every key, with the defaults of the schema).
-    """
-    if phase not in PARTITIONS:
-        raise ValueError(f"phase = {phase!r}: expected one of {', '.join(PARTITIONS)}")
-    if not isinstance(params, dict):
-        raise ValueError(f"quasi_lpv.{phase} = {params!r}: must be a mapping")
-    unknown = sorted(set(params) - set(KEYS))
-    missing = [k for k in KEYS if k not in params]
-    if unknown or missing:
-        raise ValueError(f"quasi_lpv.{phase}: unknown keys {unknown}, missing keys {missing}; "
-                         f"expected {list(KEYS)} (defaults: config/schema.yaml)")
-    sched = _scheduling(phase, list(params["scheduling"]))
-    box, rate = _box_and_rate(phase, params, sched)
-    basis_b, dropped = lmi.Basis.from_names(list(params["basis"]), len(sched))
-    nbasis_b, dropped_n = lmi.Basis.from_names(list(params["n_basis"]), len(sched))
-    mode, vbound = _velocity(phase, params["velocity"])
-    dq_deg = np.asarray(params["design_q_deg"], dtype=float)
-    if dq_deg.shape != (3,) or not np.all(np.isfinite(dq_deg)):
-        raise ValueError(f"quasi_lpv.{phase}.design_q_deg = {dq_deg.tolist()}: three numbers")
-    k_max = params["k_max"]
-    if k_max is not None:
-        k_max = _num(f"{phase}.k_max", k_max, positive=True)
-    k_inf = _num(f"{phase}.infimum_k_max", params["infimum_k_max"], positive=True)
-    if k_max is not None and k_inf < k_max:
-        raise ValueError(f"quasi_lpv.{phase}.infimum_k_max = {k_inf}: must be >= k_max = "
-                         f"{k_max} (it approximates the unbounded-gain infimum)")
-    solver = params["solver"]
-    if solver not in SOLVERS:
-        raise ValueError(f"quasi_lpv.solver = {solver!r}: expected one of {', '.join(SOLVERS)}")
-    cert = params["certificate"]
-    return DesignSpec(
-        phase=phase, scheduling=tuple(params["scheduling"]), sched=sched, box=box, rate=rate,
-        basis=basis_b.names, n_basis=nbasis_b.names, dropped=tuple(dropped),
-        n_dropped=tuple(dropped_n),
-        L=_num(f"{phase}.L", params["L"], integer=True, lo=2),
-        xn_iterations=_num(f"{phase}.xn_iterations", params["xn_iterations"], integer=True,
-                           lo=0),
-        velocity_mode=mode, velocity_bound=vbound, design_q=dq_deg * DEG, k_max=k_max,
-        infimum_k_max=k_inf,
-        backoff=_num(f"{phase}.backoff", params["backoff"], nonneg=True),
-        lmi_margin=_num(f"{phase}.lmi_margin", params["lmi_margin"], nonneg=True),
-        xn_rtol=_num(f"{phase}.xn_rtol", params["xn_rtol"], nonneg=True),
-        refine=_num(f"{phase}.certificate.refine", cert["refine"], integer=True, lo=1),
-        random_points=_num(f"{phase}.certificate.random_points", cert["random_points"],
-                           integer=True, lo=0),
-        Ts=_num(f"{phase}.Ts_s", params["Ts_s"], positive=True), solver=solver,
-        solver_options=dict(params["solver_options"][solver]),
-        seed=_num("seed", params["seed"], integer=True, lo=0), raw=dict(params),
-    )
-
 
 # --------------------------------------------------------------------------- model
 def state_index(part: Partition, sched) -> tuple[int, ...]:
@@ -331,25 +155,36 @@ class QuasiLPVDesign:
     sampled: dict
     timings: dict
     metadata: dict
+    variant: str = VARIANTS[0]
 
 
 def design(phase: str, params: dict, arm_params: arm.ArmParameters, *,
-           with_infimum: bool = True) -> QuasiLPVDesign:
+           with_infimum: bool = True, variant: str = VARIANTS[0]) -> QuasiLPVDesign:
     """Run the design of ``phase`` from its parameters (:data:`KEYS`); see module docstring.
+
+    ``variant`` is one of :data:`VARIANTS`: ``certified`` uses the configured velocity
+    mode (``vertices`` by default: A(rho) over the velocity box), ``zero_velocity`` the
+    paper's LMI count (A at dq = 0 on the non-scheduled joints) whatever the configuration;
+    a design that is not made over the velocity box is also checked over it
+    (``certificate_velocity_box``).
 
     Raises
     ------
     ValueError
-        Bad parameters.
+        Bad parameters or variant.
     SynthesisError
         A solve ended infeasible, inaccurate or failed.
     """
+    if variant not in VARIANTS:
+        raise ValueError(f"variant = {variant!r}: expected one of {', '.join(VARIANTS)}")
     t0 = time.perf_counter()
     spec = parse_params(phase, params)
+    if variant == "zero_velocity":
+        spec = replace(spec, velocity_mode="zero")
     model, vinfo = build_model(spec, arm_params)
     rho_grid = lmi.grid_points(spec.box, spec.L)
     t_model = time.perf_counter() - t0
-    label = f"quasi-LPV {phase}"
+    label = f"quasi-LPV {phase}" + ("" if variant == VARIANTS[0] else f" ({variant})")
     common = dict(solver=spec.solver, options=spec.solver_options, margin=spec.lmi_margin,
                   seed=spec.seed)
     res = xn_iteration.xn_synthesis(model, rho_grid, x_min=spec.x_min,
@@ -363,19 +198,11 @@ def design(phase: str, params: dict, arm_params: arm.ArmParameters, *,
                                         label=f"{label} infimum", **common)
         gamma_inf, inf_info = inf.gamma_opt, inf.solver_infos[0].as_dict()
     t_inf = time.perf_counter() - t0 - t_model - t_syn
-    pts = check_points(spec)
-    cert = lmi.certificate(model, pts, res.Xc, res.Nc, res.gamma)
-    cert_v = None
-    if spec.velocity_mode != "vertices":
-        model_v, _ = build_model(spec, arm_params, "vertices")
-        cert_v = lmi.certificate(model_v, pts, res.Xc, res.Nc, res.gamma)
-    sampled = lmi.sampled_data_check(model, pts, res.Xc, spec.Ts)
+    cert, cert_v, sampled = _checks(spec, model, arm_params, res)
     t_check = time.perf_counter() - t0 - t_model - t_syn - t_inf
     grid_pts = model.at(rho_grid)
     Xg, _ = lmi.x_of(grid_pts, res.Xc)
-    A_grid = grid_pts.Ahat[:, 0] + model.B2 @ model.C2
-    if spec.velocity_mode == "vertices":
-        A_grid = build_model(spec, arm_params, "zero")[0].frozen_A(rho_grid)[:, 0]
+    A_grid = build_model(spec, arm_params, "zero")[0].frozen_A(rho_grid)[:, 0]
     timings = {"model_s": t_model, "synthesis_s": t_syn, "infimum_s": t_inf,
                "certificate_s": t_check, "total_s": time.perf_counter() - t0,
                "solver_s": sum(i.solve_time_s for i in res.solver_infos),
@@ -384,9 +211,43 @@ def design(phase: str, params: dict, arm_params: arm.ArmParameters, *,
     out = QuasiLPVDesign(spec=spec, model=model, result=res, gamma_infimum=gamma_inf,
                          rho_grid=rho_grid, A_grid=A_grid, K_grid=model.gain(Xg),
                          certificate=cert, certificate_velocity=cert_v, sampled=sampled,
-                         timings=timings, metadata={})
+                         timings=timings, metadata={}, variant=variant)
     out.metadata = _metadata(out, vinfo, inf_info)
     return out
+
+
+def _checks(spec: DesignSpec, model: lmi.LPVModel, arm_params, res):
+    """The a posteriori checks (A-QLPV-11): LMI (12) on the check points over the design's
+    own A-vertices, over the velocity box when the design is not, and the sampled loop."""
+    pts = check_points(spec)
+    cert = lmi.certificate(model, pts, res.Xc, res.Nc, res.gamma)
+    cert_v = None
+    if spec.velocity_mode != "vertices":
+        model_v, _ = build_model(spec, arm_params, "vertices")
+        cert_v = lmi.certificate(model_v, pts, res.Xc, res.Nc, res.gamma)
+    return cert, cert_v, lmi.sampled_data_check(model, pts, res.Xc, spec.Ts)
+
+
+def certified_envelope(spec: DesignSpec, passed: bool) -> dict:
+    """Where the design's certificate holds (A-QLPV-14): the rho box and rate bounds, and per
+    joint the velocity range its A(rho) covered -- ``+-bound`` on a free joint in the
+    ``vertices`` mode, ``[0, 0]`` in the ``zero`` mode, the rho box for a scheduled velocity
+    (the design takes dq = rho there), ``None`` for a locked joint (dq is not in A)."""
+    part = PARTITIONS[spec.phase]
+    ranges: list = []
+    for j in range(3):
+        sched = [i for i, (kind, jj) in enumerate(spec.sched) if kind == "dq" and jj == j]
+        if j in part.locked:
+            ranges.append(None)
+        elif sched:
+            ranges.append(spec.box[sched[0]].tolist())
+        elif spec.velocity_mode == "vertices":
+            ranges.append([-float(spec.velocity_bound[j]), float(spec.velocity_bound[j])])
+        else:
+            ranges.append([0.0, 0.0])
+    return {"box_rad": spec.box.tolist(), "rate_bound_rad_s": spec.rate.tolist(),
+            "velocity_mode": spec.velocity_mode, "velocity_range_rad_s": ranges,
+            "certified": bool(passed)}
 
 
 def _metadata(d: QuasiLPVDesign, vinfo: dict, inf_info: dict | None) -> dict:
@@ -409,6 +270,7 @@ def _metadata(d: QuasiLPVDesign, vinfo: dict, inf_info: dict | None) -> dict:
         "xn_iterations": spec.xn_iterations, "gamma": res.gamma, "gamma_xn": res.gamma_opt,
         "gamma_infimum": d.gamma_infimum, "gamma_history": res.history,
         "solver": spec.solver, "solver_options": spec.solver_options,
+        "lmi_form": xn_iteration.form_for(spec.solver),
         "solver_status": [i.status for i in res.solver_infos],
         "solver_iterations": [i.iterations for i in res.solver_infos],
         "solver_infos": [i.as_dict() for i in res.solver_infos],
@@ -419,18 +281,22 @@ def _metadata(d: QuasiLPVDesign, vinfo: dict, inf_info: dict | None) -> dict:
                                      else d.certificate_velocity.as_dict()),
         "certificate_max_eig": d.certificate.max_eig,
         "certificate_passed": d.certificate.passed, "max_gain_norm": d.certificate.max_gain,
+        "variant": d.variant,
+        "certified_envelope": certified_envelope(spec, d.certificate.passed),
         "sampled_data": d.sampled, "timings_s": d.timings,
         "units": "rad, rad/s; X in the state coordinates x_c = [dq~_c; q~_c]",
         "params": spec.raw,
     }
 
 
-def synthesize(phase: str, params: dict, arm_params: arm.ArmParameters) -> SynthesisResult:
-    """The quasi-LPV design of ``phase`` as the common :class:`SynthesisResult`.
+def synthesize(phase: str, params: dict, arm_params: arm.ArmParameters, *,
+               variant: str = VARIANTS[0]) -> SynthesisResult:
+    """The quasi-LPV design of ``phase`` (``variant`` of :data:`VARIANTS`) as the common
+    :class:`SynthesisResult`.
 
     ``result.design`` holds the :class:`QuasiLPVDesign` (model, X-N history, checks).
     """
-    d = design(phase, params, arm_params)
+    d = design(phase, params, arm_params, variant=variant)
     infos = [i.as_dict() for i in d.result.solver_infos]
     if d.metadata["infimum_solver_info"]:  # the infimum solve is part of the synthesis
         infos.append(d.metadata["infimum_solver_info"])
@@ -510,7 +376,9 @@ class QuasiLPVController:
         self.r = np.asarray(self.part.remaining, dtype=int)
         self.a = np.asarray(self.part.active, dtype=int)
         self.gamma = float(np.asarray(gains["gamma"]).ravel()[0])
-        self._last = {"lpv_rho1": math.nan, "lpv_rho2": math.nan, "lpv_clipped": 0.0}
+        self.velocity_range = envelope.velocity_ranges(meta)  # (3, 2); NaN: not in A
+        self._last = {"lpv_rho1": math.nan, "lpv_rho2": math.nan, "lpv_clipped": 0.0,
+                      "lpv_outside_velocity": math.nan, "lpv_outside_envelope": math.nan}
 
     def feedback(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         """``u`` of eq. (13) at the state ``x = [dq~_c; q~_c]`` (the paper's ordering of
@@ -539,10 +407,16 @@ class QuasiLPVController:
         tau[self.a] = tau_a
         self._last = {f"lpv_rho{i + 1}": float(v) for i, v in enumerate(rho)}
         self._last["lpv_clipped"] = float(clipped)
+        vel = envelope.outside_velocity(dq, self.velocity_range)
+        self._last["lpv_outside_velocity"] = vel
+        self._last["lpv_outside_envelope"] = envelope.outside(float(clipped), vel)
         return tau
 
     def info(self) -> dict[str, float]:
-        """Scheduling parameters used at the last call and whether they were clipped."""
+        """At the last call: the scheduling parameters used, whether they were clipped
+        (rho outside the box), whether a joint velocity was outside the range the
+        certificate covers, and either (A-QLPV-8, A-QLPV-14); NaN when the gains file
+        records no certified envelope."""
         return dict(self._last)
 
 
@@ -558,7 +432,7 @@ def summary(design: QuasiLPVDesign) -> str:
     """A few lines describing a design (printed by the synthesis command)."""
     md = design.metadata
     lines = [
-        f"quasi-LPV {md['phase']} ({md['partition']}): {md['n_lmis']} LMIs on "
+        f"quasi-LPV {md['phase']} [{md['variant']}] ({md['partition']}): {md['n_lmis']} LMIs on "
         f"{md['n_grid_points']} grid points (paper formula {md['n_lmis_paper_formula']}), "
         f"velocity mode {md['velocity']['velocity_mode']}",
         f"  gamma = {md['gamma']:.6g} (X-N optimum {md['gamma_xn']:.6g}, back-off "
@@ -573,7 +447,8 @@ def summary(design: QuasiLPVDesign) -> str:
         f"{md['sampled_data']['max_spectral_radius']:.4f}, fastest pole |lambda| Ts = "
         f"{md['sampled_data']['max_pole_modulus_times_Ts']:.3f}",
         f"  time: total {md['timings_s']['total_s']:.2f} s, solver "
-        f"{md['timings_s']['solver_s']:.2f} s, build {md['timings_s']['build_s']:.2f} s",
+        f"{md['timings_s']['solver_s']:.2f} s, build {md['timings_s']['build_s']:.2f} s "
+        f"({md['solver']} on the {md['lmi_form']} form of (12))",
     ]
     cv = md.get("certificate_velocity_box")
     if cv:

@@ -1,0 +1,58 @@
+# SLURM profile (snakemake-executor-plugin-slurm; `pip install snakemake-executor-plugin-slurm`).
+#   snakemake --profile profiles/slurm --configfile profiles/slurm/large_study.yaml
+# Every job is one `sbatch` on the shared file system; the shards of the Monte Carlo study
+# (rule robustness_shard) are independent jobs, each reading only its declared inputs. Set
+# your account and partition below (or with --default-resources on the command line).
+# Resources: runtime in minutes, mem_mb in MB, for the shipped configuration and the large
+# study of large_study.yaml (shard_size 500); a robustness_shard holds every run of its plants
+# in memory: about 1.6 MB per plant and study that is not deterministic (A-ROB-14).
+executor: slurm
+jobs: 200
+latency-wait: 60
+retries: 1
+rerun-incomplete: true
+printshellcmds: true
+default-resources:
+  slurm_account: "<your account>"
+  slurm_partition: "<your partition>"
+  runtime: 15
+  mem_mb: 2000
+  cpus_per_task: 1
+set-resources:
+  # the paper's designs, runs, figures and tables
+  table1: {runtime: 5, mem_mb: 1000}
+  table2: {runtime: 5, mem_mb: 1000}
+  table3: {runtime: 5, mem_mb: 1000}
+  table4: {runtime: 5, mem_mb: 1000}
+  game_theory_gains: {runtime: 5, mem_mb: 1000}
+  quasi_lpv_gains: {runtime: 30, mem_mb: 4000}
+  quasi_lpv_variant_gains: {runtime: 30, mem_mb: 4000}
+  markov_gains: {runtime: 15, mem_mb: 2000}
+  simulate: {runtime: 10, mem_mb: 1500}
+  disturbance_ratio: {runtime: 5, mem_mb: 1000}
+  figure: {runtime: 5, mem_mb: 1500}
+  compare: {runtime: 10, mem_mb: 2000}
+  quasi_lpv_envelope: {runtime: 10, mem_mb: 2000}
+  markov_reading_gains: {runtime: 15, mem_mb: 2000}
+  markov_reading_lmi: {runtime: 30, mem_mb: 4000}
+  markov_reading_simulate: {runtime: 10, mem_mb: 1500}
+  markov_readings_table: {runtime: 5, mem_mb: 1000}
+  l2gain_design: {runtime: 30, mem_mb: 3000}
+  l2gain_mjls: {runtime: 30, mem_mb: 3000}
+  l2gain_table: {runtime: 5, mem_mb: 1000}
+  l2gain_figure: {runtime: 5, mem_mb: 1500}
+  # the sensitivity study (workflow/rules/sensitivity.smk): the default rules reused per variant
+  sens_game_theory_gains: {runtime: 5, mem_mb: 1000}
+  sens_quasi_lpv_gains: {runtime: 30, mem_mb: 4000}
+  sens_markov_gains: {runtime: 15, mem_mb: 2000}
+  sens_simulate: {runtime: 10, mem_mb: 1500}
+  sens_evaluate: {runtime: 15, mem_mb: 3000}
+  sens_gather: {runtime: 10, mem_mb: 2000}
+  sens_plot: {runtime: 10, mem_mb: 2000}
+  sens_report: {runtime: 10, mem_mb: 2000}
+  # the Monte Carlo study (workflow/rules/robustness.smk)
+  robustness_plants: {runtime: 15, mem_mb: 4000}
+  robustness_shard: {runtime: 60, mem_mb: 8000}
+  robustness_gather: {runtime: 30, mem_mb: 16000}
+  robustness_plot: {runtime: 20, mem_mb: 8000}
+  robustness_report: {runtime: 20, mem_mb: 8000}

@@ -1,0 +1,217 @@
+"""The report section of the Monte Carlo study: what changes with plant error, what does not.
+
+:func:`section` writes ``## Robustness over uncertain plants (Monte Carlo)`` from the
+gathered tables (:mod:`replicate.robustness_shard`) and the nominal runs' claims and numbers
+(the paper-figure runs: nominal plant, exact I/O). Every sentence with a number is built
+from those tables; the conclusions follow the rules of
+:func:`replicate.robustness_stats.conclusion` (A-ROB-16).
+
+Examples
+--------
+>>> fmt_range({"median": 1.23456, "low": 0.5, "high": 2.0, "n_finite": 3, "n": 4,
+...            "n_nan": 1, "n_inf": 0})
+'1.235 [0.5, 2] (1 diverged of 4)'
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+from replicate.markdown import markdown_table
+from replicate.robustness import ITEMS, MAIN_STUDY, is_deterministic, study_sections
+from replicate.robustness_stats import claim_fractions, number_ranges, summarize
+from replicate.vocabulary import ROBUSTNESS_METRICS, RUNS
+
+__all__ = ["TITLE", "fmt_range", "section"]
+
+TITLE = "## Robustness over uncertain plants (Monte Carlo)"
+
+
+def _g(x, d: int = 4) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    if isinstance(x, float) and math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return f"{float(x):.{d}g}"
+
+
+def fmt_range(s: Mapping) -> str:
+    """``median [low, high]`` of a :func:`~replicate.robustness_stats.summarize` result,
+    with the values left out when there are any: NaN (the plant diverged) and infinite
+    (e.g. a settling time that never comes)."""
+    if not s["n_finite"]:
+        text = "n/a"
+    else:
+        text = f"{_g(s['median'])} [{_g(s['low'], 3)}, {_g(s['high'], 3)}]"
+    out = [f"{s[k]} {w}" for k, w in (("n_nan", "diverged"), ("n_inf", "inf")) if s.get(k)]
+    return text + (f" ({', '.join(out)} of {s['n']})" if out else "")
+
+
+def _frac(r) -> str:
+    if not r["evaluated"]:
+        return f"0 of {r['plants']} evaluated"
+    if r["evaluated"] == 1 and r["plants"] == 1:
+        return "holds" if r["holds"] else "fails"
+    return f"{r['holds']}/{r['evaluated']} = {r['fraction']:.2f} [{r['low']:.2f}, {r['high']:.2f}]"
+
+
+def _items_text(rob: dict) -> str:
+    on = [i for i in ITEMS if (rob[i]["estimator"] != "exact" if i == "velocity"
+                               else bool(rob[i]["enabled"]))]
+    return ", ".join(on) if on else "none"
+
+
+def _intro(rob: dict) -> list[str]:
+    st, sm_cfg = rob["study"], rob["summary"]
+    secs = study_sections(rob)
+    lines = [TITLE, "",
+             f"Every run of Sections VI-VII on {st['plants']} plants drawn with seed "
+             f"{st['seed']} (`results/robustness/plants.parquet`, A-ROB-1..13, A-ROB-14): the "
+             "controllers keep the nominal model (Table I), the simulated arm and its I/O "
+             f"differ. Items on in the main study (`{MAIN_STUDY}`): {_items_text(rob)}. The "
+             f"item studies run the first {st['item_plants']} of these plants with only their "
+             "items on (A-ROB-15):", ""]
+    for name, sec in secs.items():
+        if name == MAIN_STUDY:
+            continue
+        det = " - deterministic (no random item on): simulated on one plant" \
+            if is_deterministic(sec) else ""
+        lines.append(f"- `{name}`: {_items_text(sec)}{det}.")
+    lo, hi = sm_cfg["range_pct"]
+    lines += ["", f"A claim's fraction is the number of plants where it holds over the plants "
+              f"where it could be evaluated, with a {sm_cfg['confidence']:.0%} Wilson "
+              f"interval; a plant that diverged in one of the claim's runs (A-ROB-11) is not "
+              f"evaluated and counted apart. A number is given as its median and "
+              f"{lo:g}-{hi:g} % range over the plants that did not diverge. A conclusion is "
+              f"*unchanged* when the lower bound of the fraction of plants that keep the "
+              f"nominal verdict is at least {sm_cfg['unchanged_fraction']:g}, *reversed* when "
+              "its upper bound is below 0.5, and *depends on the plant* otherwise (A-ROB-16).",
+              ""]
+    return lines
+
+
+def _divergence(sm, studies) -> tuple[list[str], list[str]]:
+    """The divergence table, and the sentences on the runs where plants diverged."""
+    rows, said = [], []
+    for e, c in RUNS:
+        run = sm[(sm["experiment"] == e) & (sm["controller"] == c)]
+        cells = []
+        for s in studies:
+            g = run[run["study"] == s]
+            cells.append(f"{int(g['diverged'].sum())}/{len(g)}")
+        main = run[(run["study"] == MAIN_STUDY) & run["diverged"]]
+        how = ""
+        if len(main):
+            top = main.groupby(["diverged_reason", "diverged_joint"]).size().idxmax()
+            last = main["last_phase"].value_counts()
+            how = (f"mostly '{top[0]}' on joint {top[1]}; median time "
+                   f"{main['diverged_time_s'].median():.3g} s; last phase entered: "
+                   + ", ".join(f"{k} ({v})" for k, v in last.items()))
+            said.append(f"{e}/{c}: {len(main)} of {int((run['study'] == MAIN_STUDY).sum())} "
+                        f"plants diverged ({how}).")
+        rows.append([f"{e}/{c}", *cells, how])
+    table = markdown_table(["run", *[f"diverged ({s})" for s in studies], "how (main study)"],
+                           rows).splitlines()
+    return table, said
+
+
+def _claims(fr, studies) -> list[str]:
+    rows = []
+    for claim, g in fr.groupby("claim", sort=False):
+        by = {r["study"]: r for _, r in g.iterrows()}
+        m = by[MAIN_STUDY]
+        rows.append([claim, m["nominal"], *[_frac(by[s]) for s in studies],
+                     m["diverged"], m["conclusion"]])
+    return markdown_table(["claim", "nominal", *[f"holds ({s})" for s in studies],
+                           f"not evaluated, diverged ({MAIN_STUDY})",
+                           f"conclusion ({MAIN_STUDY})"], rows).splitlines()
+
+
+def _numbers(nr, studies) -> list[str]:
+    rows = []
+    for (rid, run), g in nr.groupby(["id", "run"], sort=False):
+        by = {r["study"]: r for _, r in g.iterrows()}
+        m = by[MAIN_STUDY]
+        rows.append([rid, run, _g(m["paper"]), _g(m["nominal"]),
+                     *[fmt_range(by[s]) for s in studies], "yes" if m["inside"] else "no"])
+    return markdown_table(["id", "run", "paper", "nominal", *[f"median [range] ({s})"
+                                                            for s in studies],
+                           f"paper inside ({MAIN_STUDY})"], rows).splitlines()
+
+
+def _metrics(sm, pct, studies) -> list[str]:
+    cols = [m for m in ROBUSTNESS_METRICS if m != "diverged"]
+    rows = []
+    for e, c in RUNS:
+        run = sm[(sm["experiment"] == e) & (sm["controller"] == c)]
+        for s in studies:
+            g = run[run["study"] == s]
+            rows.append([f"{e}/{c}", s, f"{int(g['diverged'].sum())}/{len(g)}",
+                         *[fmt_range(summarize(g[m], pct)) for m in cols]])
+    return markdown_table(["run", "study", "diverged", *cols], rows).splitlines()
+
+
+def _changes(fr, nr, said) -> list[str]:
+    """The plain statement: which conclusions change with plant error and which don't."""
+    main = fr[fr["study"] == MAIN_STUDY]
+    L = ["### What changes with plant error, and what does not", ""]
+    for kind in ("unchanged", "reversed", "depends on the plant", "not evaluated"):
+        sel = main[main["conclusion"] == kind]
+        if not len(sel):
+            continue
+        items = "; ".join(f"{r['claim']} (nominal: {r['nominal']}; {_frac(r)})"
+                          for _, r in sel.iterrows())
+        L.append(f"- **{kind.capitalize()}** ({len(sel)} claims): {items}.")
+        if kind != "unchanged":
+            L += _attribution(fr, sel)
+    m = nr[nr["study"] == MAIN_STUDY]
+    ins = [f"{r['id']} [{r['run']}]" for _, r in m.iterrows() if r["inside"]]
+    out = [f"{r['id']} [{r['run']}] (paper {_g(r['paper'])}, range {_g(r['low'], 3)}-"
+           f"{_g(r['high'], 3)})" for _, r in m.iterrows() if not r["inside"]]
+    L.append(f"- **Numbers**: the paper's value is inside the plants' range for "
+             f"{len(ins)} of {len(m)}: {', '.join(ins) or 'none'}; outside for "
+             f"{', '.join(out) or 'none'}.")
+    if said:
+        L.append("- **Divergence** (main study): " + " ".join(said))
+    return L + [""]
+
+
+def _attribution(fr, sel) -> list[str]:
+    """For each claim of ``sel``, its fraction in every item study (which item moves it)."""
+    out = []
+    for _, r in sel.iterrows():
+        g = fr[(fr["claim"] == r["claim"]) & (fr["study"] != MAIN_STUDY)]
+        if len(g):
+            out.append(f"  - {r['claim']} per item study: " + "; ".join(
+                f"{s['study']} {_frac(s)}" for _, s in g.iterrows()) + ".")
+    return out
+
+
+def section(study_metrics, claims, numbers, nominal_claims: Mapping[str, str],
+            nominal_numbers: Mapping, paper: Mapping[str, float], rob: dict,
+            figures: Sequence[str] = ()) -> str:
+    """The Markdown section (starts with :data:`TITLE`).
+
+    ``nominal_claims`` maps a claim id to its verdict on the paper-figure runs,
+    ``nominal_numbers`` ``(id, run)`` to the value there, ``paper`` a number id to the
+    paper's value; ``rob`` is the ``robustness`` section (with ``study`` and ``summary``);
+    ``figures`` the PNG files linked at the end (paths relative to ``results/``).
+    """
+    sm_cfg = rob["summary"]
+    fr = claim_fractions(claims, dict(nominal_claims), sm_cfg["confidence"],
+                         sm_cfg["unchanged_fraction"])
+    nr = number_ranges(numbers, dict(paper), dict(nominal_numbers), sm_cfg["range_pct"])
+    div_table, said = _divergence(study_metrics, list(study_sections(rob)))
+    L = _intro(rob)
+    L += _changes(fr, nr, said)
+    studies = list(study_sections(rob))
+    L += ["### Claims on every plant", ""] + _claims(fr, studies) + [""]
+    L += ["### Table IV and the disturbance ratios as distributions", ""]
+    L += _numbers(nr, studies)
+    L += ["", "### Divergence per run and study", ""] + div_table
+    L += ["", "### Metrics per run and study (median [range])", ""]
+    L += _metrics(study_metrics, sm_cfg["range_pct"], list(study_sections(rob))) + [""]
+    if figures:
+        L += ["Figures: " + ", ".join(f"[{f.rsplit('/', 1)[-1]}]({f})" for f in figures), ""]
+    return "\n".join(L).rstrip() + "\n"
