@@ -3,7 +3,7 @@
 Usage (from the repository root)::
 
     python benchmarks/quasi_lpv.py timing      # per design (SCHUR_IPM) and one X-step per route
-    python benchmarks/quasi_lpv.py routes      # every route on the whole design (~15 min)
+    python benchmarks/quasi_lpv.py routes      # every route on the whole design (~40 min)
     python benchmarks/quasi_lpv.py velocities  # largest |dq| of every run in results/
     python benchmarks/quasi_lpv.py envelope    # frozen-loop H-infinity norms vs gamma
     python benchmarks/quasi_lpv.py gamma [--quick]   # tables of docs/quasi_lpv_gamma.md
@@ -11,7 +11,8 @@ Usage (from the repository root)::
 Every design uses the ``quasi_lpv`` section of config/config.yaml with the overrides named
 in the table. BLAS is single-threaded, as in the workflow's jobs (workflow/rules/common.smk);
 the load average of the machine is printed with the tables (other jobs on the two cores
-slow every route alike). Output: markdown tables on stdout.
+slow every route alike; the CPU seconds of the process, printed beside each wall time, are
+robust to that load: every route runs on one thread). Output: markdown tables on stdout.
 
 Routes (replicate.controllers.lmi_program.ProgramSolver):
 
@@ -96,29 +97,37 @@ def table(header: list[str], rows: list[list]) -> str:
 
 
 # --------------------------------------------------------------------------- timing
-def cli_wall(phase: str, variant: str, tmp: Path) -> float:
-    """Wall time of the workflow's job: ``python -m replicate synth-quasi-lpv`` alone."""
+def cli_wall(phase: str, variant: str, tmp: Path) -> tuple[float, float]:
+    """Wall and CPU time of the workflow's job: ``python -m replicate synth-quasi-lpv``
+    alone (CPU: user + system of the child process)."""
+    import resource
+
     out = tmp / f"{phase}_{variant}.parquet"
     cmd = [sys.executable, "-m", "replicate", "synth-quasi-lpv", "--phase", phase,
            "--variant", variant, "--params", json.dumps(params(phase)), "--arm",
            str(ROOT / CONFIG["model"]["parameters"]), "--out", str(out)]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode:
         print(proc.stderr[-2000:], file=sys.stderr)
-    return time.perf_counter() - t0
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def design_rows(phase: str, variant: str, tmp: Path) -> list:
+    c0 = time.process_time()
     d = qlpv.design(phase, params(phase), ARM, variant=variant)
+    cpu = time.process_time() - c0
     t, md = d.timings, d.metadata
     cv = d.certificate_velocity or d.certificate
     its = [h["solver_iterations"] for h in md["gamma_history"]]
     its.append(md["infimum_solver_info"]["iterations"])
-    return [phase, variant, md["n_lmis"], "+".join(map(str, its)), t["total_s"],
+    return [phase, variant, md["n_lmis"], "+".join(map(str, its)), t["total_s"], cpu,
             t["synthesis_s"], t["infimum_s"], t["certificate_s"],
             t["solver_s"] + md["infimum_solver_info"]["solve_time_s"], t["build_s"],
-            cli_wall(phase, variant, tmp), d.result.gamma,
+            *cli_wall(phase, variant, tmp), d.result.gamma,
             "pass" if cv.passed else f"FAIL ({cv.max_eig:.2g})"]
 
 
@@ -138,7 +147,7 @@ def x_step_routes(phase: str) -> list[list]:
     Nc = np.zeros((len(model.gbasis), model.n_pairs, model.n))
     rows = []
     for route, form in X_STEP_ROUTES:
-        tb = time.perf_counter()
+        tb, cb = time.perf_counter(), time.process_time()
         prog = lmi12_programs.x_program(model, pts, Nc, spec.x_min, spec.lmi_margin, form)
         assembly = time.perf_counter() - tb
         opts = route_params(phase, route, "timing")["solver_options"][
@@ -152,8 +161,9 @@ def x_step_routes(phase: str) -> list[list]:
             gamma, status, solve, its = math.nan, str(exc).split("status ")[-1][:22], \
                 math.nan, ""
         wall = time.perf_counter() - t0 + assembly
+        cpu = time.process_time() - cb
         size = prog.groups[0].size
-        rows.append([phase, route, f"{form} ({size}x{size})", its, wall, solve,
+        rows.append([phase, route, f"{form} ({size}x{size})", its, wall, cpu, solve,
                      wall - solve, gamma, status])
     return rows
 
@@ -170,19 +180,20 @@ def timing() -> None:
             for variant in qlpv.VARIANTS:
                 rows.append(design_rows(phase, variant, Path(d)))
     print(table(["phase", "variant", "LMIs", "IPM iterations (X, centre, N, X, inf.)",
-                 "design wall", "X-N synthesis", "infimum solve", "checks", "solver",
-                 "build", "CLI job wall", "gamma", "certificate over the velocity box"],
+                 "design wall", "design CPU", "X-N synthesis", "infimum solve", "checks",
+                 "solver", "build", "CLI job wall", "CLI job CPU", "gamma",
+                 "certificate over the velocity box"],
                 rows))
     print("\n### One X-step (pass 1, N = 0, 825 / 825 / 225 LMIs) by every route "
           f"(seconds; SCS limited to {SCS_LIMIT_S['timing']:g} s)\n")
     rows = []
     for phase in PHASES:
         rows += x_step_routes(phase)
-    ref = {r[0]: r[4] for r in rows if r[1] == "SCHUR_IPM" and r[2].startswith("reduced")}
+    ref = {r[0]: r[5] for r in rows if r[1] == "SCHUR_IPM" and r[2].startswith("reduced")}
     for r in rows:
-        r.insert(7, r[4] / ref[r[0]])
-    print(table(["phase", "route", "form (block)", "iterations", "wall", "solver", "build",
-                 "wall/SCHUR_IPM wall", "gamma", "status"], rows))
+        r.insert(8, r[5] / ref[r[0]])
+    print(table(["phase", "route", "form (block)", "iterations", "wall", "CPU", "solver",
+                 "build", "CPU/SCHUR_IPM CPU", "gamma", "status"], rows))
     print(f"\n(run time {time.perf_counter() - t_start:.0f} s, {load()} at the end)")
 
 
@@ -196,26 +207,29 @@ def routes() -> None:
     rows = []
     for phase in PHASES:
         for route in ROUTES:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 d = qlpv.design(phase, route_params(phase, route, "routes"), ARM)
             except SynthesisError as exc:
-                rows.append([phase, route, time.perf_counter() - t0, "", "", "", "",
+                rows.append([phase, route, time.perf_counter() - t0,
+                             time.process_time() - c0, "", "", "", "", "",
                              f"failed: {str(exc)[:90]}"])
                 continue
+            cpu = time.process_time() - c0
             t, md = d.timings, d.metadata
             solver = t["solver_s"] + md["infimum_solver_info"]["solve_time_s"]
             build = sum(i["extra"]["build_time_s"] + i["extra"]["assembly_s"]
                         for i in md["solver_infos"])
-            rows.append([phase, route, t["total_s"], solver, build, d.result.gamma,
-                         d.result.gamma_opt, "pass" if d.certificate.passed else "FAIL"])
-        ref = next(r[2] for r in rows if r[0] == phase and r[1] == "SCHUR_IPM")
+            rows.append([phase, route, t["total_s"], cpu, solver, build, md["n_lmis"],
+                         d.result.gamma, d.result.gamma_opt,
+                         "pass" if d.certificate.passed else "FAIL"])
+        ref = next(r[3] for r in rows if r[0] == phase and r[1] == "SCHUR_IPM")
         for r in rows:
-            if r[0] == phase and len(r) == 8:
-                r.insert(3, r[2] / ref if isinstance(r[2], float) else "")
+            if r[0] == phase and len(r) == 10:
+                r.insert(4, r[3] / ref if isinstance(r[3], float) else "")
         print(f"(phase {phase} done, {load()})", file=sys.stderr)
-    print(table(["phase", "route", "design wall", "wall/SCHUR_IPM wall", "solver", "build",
-                 "gamma", "gamma X-N opt.", "certificate"], rows))
+    print(table(["phase", "route", "design wall", "design CPU", "CPU/SCHUR_IPM CPU",
+                 "solver", "build", "LMIs", "gamma", "gamma X-N opt.", "certificate"], rows))
     print(f"\n(run time {time.perf_counter() - t_start:.0f} s, {load()} at the end)")
 
 

@@ -320,3 +320,17 @@ compare:
 sensitivity:
   registry: docs/choices.yaml
   choices: all
+
+# A fault in any joint (issue 15; snakemake --cores 2 general_faults, outside the default run;
+# A-GF-1..8). The PD gains (zero) and game-theory weights (APA's) of the new phases PAA_u,
+# PAA_l, AAP_u, AAP_l take their schema defaults.
+general_faults:
+  quasi_lpv:   # rho by the paper's APA rules (A-GF-7); other keys: lpv_phase defaults (60 deg/s vertices)
+    PAA_u: {scheduling: [q3_err, dq3_err], box_deg: [[-30.0, 30.0], [-50.0, 50.0]], rate_deg_s: [50.0, 30.0], basis: [one, cos_rho1, cos_rho1], n_basis: [one, cos_rho1, cos_rho1], L: 5, xn_iterations: 2}
+    PAA_l: {scheduling: [q2_err, q3_err], box_deg: [[-30.0, 30.0], [-30.0, 30.0]], rate_deg_s: [50.0, 50.0], basis: [one, cos_rho1, cos_rho2], n_basis: [one, cos_rho1, cos_rho2], L: 5, xn_iterations: 2}
+    AAP_u: {scheduling: [q2_err, q3_err], box_deg: [[-30.0, 30.0], [-30.0, 30.0]], rate_deg_s: [50.0, 50.0], basis: [one, cos_rho1, cos_rho2], n_basis: [one, cos_rho1, cos_rho2], L: 5, xn_iterations: 2}
+    AAP_l: {scheduling: [q2_err, dq2_err], box_deg: [[-30.0, 30.0], [-50.0, 50.0]], rate_deg_s: [50.0, 30.0], basis: [one, cos_rho1, cos_rho1], n_basis: [one, cos_rho1, cos_rho1], L: 5, xn_iterations: 2}
+  markov:
+    transition: data/markov_transition_general.csv   # 56 x 56, eq. (37) generalised (A-GF-2)
+    lmi_lumped: true                                  # LMI check on the exact 28-mode reduction
+  divergence: {max_error_deg: 180.0, max_speed_deg_s: 1000.0}   # torque off beyond (A-GF-6)

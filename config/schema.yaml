@@ -292,6 +292,21 @@ $defs:
                 type: integer
                 minimum: 1
                 default: 100
+              reduced_tol_feas:
+                $ref: "#/$defs/positive"
+                description: >
+                  Dual residual accepted when the iteration stalls with the primal residual
+                  within tol_feas (status optimal_inaccurate, recorded in the gains metadata;
+                  Clarabel's reduced tolerance, A-QLPV-13).
+                default: 1.0e-4
+              reduced_tol_gap_abs:
+                $ref: "#/$defs/positive"
+                description: Absolute gap accepted with optimal_inaccurate (Clarabel's reduced tolerance).
+                default: 5.0e-5
+              reduced_tol_gap_rel:
+                $ref: "#/$defs/positive"
+                description: Relative gap accepted with optimal_inaccurate (Clarabel's reduced tolerance).
+                default: 5.0e-5
           CLARABEL:
             description: >
               Clarabel settings; further Clarabel settings may be added. Clarabel's own 1e-8
@@ -1394,3 +1409,105 @@ properties:
         additionalProperties:
           description: The parameter overrides of one claim (by parameter name).
           type: object
+  general_faults:
+    description: >
+      The general-fault study (issue 15; snakemake --cores 2 general_faults, outside the
+      default run; A-GF-1..6): a free-joint fault in any joint, the 56-mode Markov model and
+      the phase-wise designs of the faults of joints 1 and 3 (PAA_u, PAA_l, AAP_u, AAP_l; the
+      joint-2 phases are the paper's, configured above).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      markov:
+        description: The 56-mode Markov-jump design; its other settings are the default reading's (markov).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          transition:
+            description: >
+              CSV of the 56 x 56 transition matrix, eq. (37) generalised (A-GF-2), relative
+              to the workflow root.
+            type: string
+            default: data/markov_transition_general.csv
+          pd_gains:
+            description: >
+              Preliminary PD gains of the new phases (2 x 2; rows: active joints, columns:
+              q_c). Zero by default (A-GF-3): with z = [e; tau] the PD is a change of the
+              input variable and gamma_min does not depend on it.
+            type: object
+            additionalProperties: false
+            default:
+              PAA_u: {KP: [[0.0, 0.0], [0.0, 0.0]], KD: [[0.0, 0.0], [0.0, 0.0]]}
+              PAA_l: {KP: [[0.0, 0.0], [0.0, 0.0]], KD: [[0.0, 0.0], [0.0, 0.0]]}
+              AAP_u: {KP: [[0.0, 0.0], [0.0, 0.0]], KD: [[0.0, 0.0], [0.0, 0.0]]}
+              AAP_l: {KP: [[0.0, 0.0], [0.0, 0.0]], KD: [[0.0, 0.0], [0.0, 0.0]]}
+            required: [PAA_u, PAA_l, AAP_u, AAP_l]
+            properties:
+              PAA_u: {$ref: "#/$defs/pd_pair", description: "Fault of joint 1, joint 1 free, q_c = [q1, q3]."}
+              PAA_l: {$ref: "#/$defs/pd_pair", description: "Fault of joint 1, joint 1 locked, q_c = [q2, q3]."}
+              AAP_u: {$ref: "#/$defs/pd_pair", description: "Fault of joint 3, joint 3 free, q_c = [q2, q3]."}
+              AAP_l: {$ref: "#/$defs/pd_pair", description: "Fault of joint 3, joint 3 locked, q_c = [q1, q2]."}
+          lmi_lumped:
+            description: >
+              Solve the independent LMI check on the exact lumped reduction by the q1
+              symmetry (28 instead of 56 modes; 27 s instead of 76 s, A-GF-4).
+            type: boolean
+            default: true
+      divergence:
+        description: >
+          A run of the study diverges when an error exceeds max_error_deg or a speed
+          max_speed_deg_s; its torque is switched off from then on and the run is recorded
+          as unstable (A-GF-6; the bounds of robustness.divergence, A-ROB-11).
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          max_error_deg:
+            $ref: "#/$defs/positive"
+            description: Bound on every joint's tracking error, deg.
+            default: 180.0
+          max_speed_deg_s:
+            $ref: "#/$defs/positive"
+            description: Bound on every joint's speed, deg/s.
+            default: 1000.0
+      game_theory:
+        description: >
+          Game-theory weights of the new phases (A-GF-5): the paper's underactuated weights
+          (APA_u, APA_l) reused.
+        type: object
+        additionalProperties: false
+        default:
+          PAA_u: {Q1: 1.0, Q2: 4.0, Q12: 0.0, R: 3.5, gamma: 1.9}
+          PAA_l: {Q1: 1.0, Q2: 4.0, Q12: 0.0, R: 3.5, gamma: 1.9}
+          AAP_u: {Q1: 1.0, Q2: 4.0, Q12: 0.0, R: 3.5, gamma: 1.9}
+          AAP_l: {Q1: 1.0, Q2: 4.0, Q12: 0.0, R: 3.5, gamma: 1.9}
+        required: [PAA_u, PAA_l, AAP_u, AAP_l]
+        properties:
+          PAA_u: {$ref: "#/$defs/gt_phase", description: "Fault of joint 1, joint 1 free, q_c = [q1, q3]."}
+          PAA_l: {$ref: "#/$defs/gt_phase", description: "Fault of joint 1, joint 1 locked, q_c = [q2, q3]."}
+          AAP_u: {$ref: "#/$defs/gt_phase", description: "Fault of joint 3, joint 3 free, q_c = [q2, q3]."}
+          AAP_l: {$ref: "#/$defs/gt_phase", description: "Fault of joint 3, joint 3 locked, q_c = [q1, q2]."}
+      quasi_lpv:
+        description: >
+          Quasi-LPV designs of the new phases (A-GF-7), chosen by the rules of the paper's
+          APA phases (Section VI-B): rho = the position errors of the controlled joints that
+          M(q) depends on (M does not depend on q1), and when only one remains, that joint's
+          position and velocity errors (as APA_l); boxes, rates and bases are the paper's for
+          the same kind of rho; the other keys (velocity vertices 60 deg/s, k_max, the
+          certificate, ...) take the defaults of lpv_phase, as the paper's phases. The solver
+          and the seed are quasi_lpv.solver and seed.
+        type: object
+        additionalProperties: false
+        default:
+          PAA_u: {scheduling: [q3_err, dq3_err], box_deg: [[-30.0, 30.0], [-50.0, 50.0]], rate_deg_s: [50.0, 30.0], basis: [one, cos_rho1, cos_rho1], n_basis: [one, cos_rho1, cos_rho1], L: 5, xn_iterations: 2}
+          PAA_l: {scheduling: [q2_err, q3_err], box_deg: [[-30.0, 30.0], [-30.0, 30.0]], rate_deg_s: [50.0, 50.0], basis: [one, cos_rho1, cos_rho2], n_basis: [one, cos_rho1, cos_rho2], L: 5, xn_iterations: 2}
+          AAP_u: {scheduling: [q2_err, q3_err], box_deg: [[-30.0, 30.0], [-30.0, 30.0]], rate_deg_s: [50.0, 50.0], basis: [one, cos_rho1, cos_rho2], n_basis: [one, cos_rho1, cos_rho2], L: 5, xn_iterations: 2}
+          AAP_l: {scheduling: [q2_err, dq2_err], box_deg: [[-30.0, 30.0], [-50.0, 50.0]], rate_deg_s: [50.0, 30.0], basis: [one, cos_rho1, cos_rho1], n_basis: [one, cos_rho1, cos_rho1], L: 5, xn_iterations: 2}
+        required: [PAA_u, PAA_l, AAP_u, AAP_l]
+        properties:
+          PAA_u: {$ref: "#/$defs/lpv_phase", description: "Fault of joint 1, joint 1 free, q_c = [q1, q3]: rho = [q~3, dq~3] (M depends on q2, q3; q2 is not in q_c), as APA_l."}
+          PAA_l: {$ref: "#/$defs/lpv_phase", description: "Fault of joint 1, joint 1 locked, q_c = [q2, q3]: rho = [q~2, q~3], as APA_u."}
+          AAP_u: {$ref: "#/$defs/lpv_phase", description: "Fault of joint 3, joint 3 free, q_c = [q2, q3]: rho = [q~2, q~3], as APA_u."}
+          AAP_l: {$ref: "#/$defs/lpv_phase", description: "Fault of joint 3, joint 3 locked, q_c = [q1, q2]: rho = [q~2, dq~2] (q3 is locked), as APA_l."}

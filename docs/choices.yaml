@@ -41,6 +41,15 @@ choices:
       The printed basis of APA_l repeats cos(rho1); the two readings of the misprint are a
       sine of the same parameter, or cos(rho2) as in the AAA and APA_u bases printed beside it
       (Section VI-B).
+  - id: qlpv_velocity_mode
+    assumption: A-QLPV-3
+    keys: quasi_lpv.*.velocity.mode
+    default: vertices
+    alternatives: [zero]
+    reason: >
+      A(rho) depends on the joint velocity through C(q, dq); the paper's 125 LMIs freeze it at
+      zero (zero), the default certifies the design over the velocity box the runs visit
+      (vertices). The two are the only readings of the paper's LMI count and of its claim.
   # --- brakes (Section VI-C) ----------------------------------------------------------------
   - id: brake_stiffness
     assumption: A-SIM-3
@@ -154,6 +163,17 @@ choices:
     reason: >
       z = [e; tau] as Section VII-B's torque weighting, or z = [e; u] as in the authors'
       toolbox data.
+  - id: markov_w_scale
+    assumption: A-MJ-5
+    keys: markov.disturbance_scale
+    default: 1.0
+    alternatives: [0.22727272727272727, 4.4]
+    labels: [per_volt, volt_per_torque]
+    reason: >
+      W = s B with s = 1 as eq. (36) prints it. The only physical constant of the setup that
+      could scale the disturbance channel is the amplifier's alpha = 4.4 V/(N m) (Section VI):
+      a disturbance counted in volts (s = 1/alpha) or torque counted per volt (s = alpha).
+      Not chosen to reach the paper's gamma = 10 (that would need s ~ 9.2, A-MJ-5).
   # --- comparison with the paper ---------------------------------------------------------------
   - id: energy_rule
     assumption: A-CMP-1

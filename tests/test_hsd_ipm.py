@@ -136,3 +136,26 @@ def test_schur_ipm_iteration_limit_is_raised():
     with pytest.raises(SynthesisError, match=r"status 'max_iterations' after 3 iterations"):
         ProgramSolver("SCHUR_IPM", {**TOL, "max_iter": 3}).solve(
             "X", CongruenceProgram.from_dense(arrays, c), label="limited")
+
+
+def test_a_stalled_iteration_near_the_optimum_is_optimal_inaccurate():
+    """An unreachable gap tolerance makes the method stall (iteration limit or a collapsed
+    step); the last point, primal feasible within tol_feas and within the reduced
+    tolerances, is reported ``optimal_inaccurate`` (and is the optimum); with reduced
+    tolerances that the point misses, the stall stays a failure (A-QLPV-13)."""
+    arrays, c = random_lmi(np.random.default_rng(SEED))
+    program = CongruenceProgram.from_dense(arrays, c)
+    exact = hsd_ipm.solve(program, **TOL)
+    stalled = {**TOL, "tol_gap_abs": 1e-300, "tol_gap_rel": 1e-300, "max_iter": 60}
+    res = hsd_ipm.solve(program, **stalled)
+    assert exact.status == "optimal" and res.status == "optimal_inaccurate"
+    assert res.pres <= TOL["tol_feas"]
+    np.testing.assert_allclose(res.x, exact.x, rtol=1e-5, atol=1e-6)
+    strict = hsd_ipm.solve(program, **stalled, reduced_tol_gap_abs=1e-300,
+                           reduced_tol_gap_rel=1e-300)
+    assert strict.status in ("max_iterations", "numerical_error")
+    theta, info = ProgramSolver("SCHUR_IPM", stalled).solve("X", program, label="stalled")
+    assert info.status == "optimal_inaccurate"  # kept, and visible in the record
+    with pytest.raises(SynthesisError, match="status '(max_iterations|numerical_error)'"):
+        ProgramSolver("SCHUR_IPM", {**stalled, "reduced_tol_feas": 1e-300}).solve(
+            "X", program, label="strict")

@@ -63,6 +63,24 @@ def test_exact_expectation_equals_the_sum_over_every_path():
     assert exact.evaluate(w).gain == pytest.approx(brute.evaluate(w).gain, rel=1e-12)
 
 
+@pytest.mark.parametrize("seed", [3, 8])
+def test_estimator_reaches_the_exact_deterministic_gain_of_a_random_mjls(seed):
+    """The estimator (power iteration on the exact expectation) against an oracle built by
+    brute force: the largest eigenvalue of the dense Gram E[T^* T] summed over every mode
+    path of a random 3-mode, 2-input loop; and below the norm (40) of the coupled Riccati
+    equations."""
+    cl = _random_loop(seed, N=3, n=3, r=2, pi0=[0.2, 0.3, 0.5])
+    T, n_in = 7, 5
+    paths, probs = enumerate_paths(cl, T)
+    brute = PathEnsemble(cl, paths, probs, n_in)
+    eye = np.eye(n_in * 2)
+    G = np.column_stack([brute.gram(e.reshape(n_in, 2)).ravel() for e in eye])
+    exact = float(np.sqrt(np.linalg.eigvalsh(0.5 * (G + G.T))[-1]))
+    est = _det_gain(cl, T, n_in)
+    assert est == pytest.approx(exact, rel=1e-6)
+    assert est <= closed_loop_norm(cl, rtol=1e-4) * (1 + 1e-4)
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_deterministic_below_adapted_below_the_norm(seed):
     cl = _random_loop(seed)

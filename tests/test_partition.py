@@ -97,3 +97,13 @@ def test_illegal_partitions_raise_clear_errors(spec, match):
 def test_possibility_one_only_passive_joints():
     p = Partition.from_spec("PAP", controlled=[1], locked=[3])
     assert p.possibility == 1 and p.remaining == (1,)
+
+
+def test_every_single_fault_phase_is_a_legal_partition():
+    """The phases of the general-fault study (issue 15: PAA, APA, AAP, each unlocked and
+    locked) are legal partitions, so the acceleration test above covers each of them."""
+    from replicate.fault_partition import GENERAL_PARTITIONS
+
+    assert set(GENERAL_PARTITIONS.values()) <= set(LEGAL)
+    assert {p.configuration for p in GENERAL_PARTITIONS.values()} == {"AAA", "PAA", "APA",
+                                                                        "AAP"}

@@ -579,7 +579,8 @@ def test_zero_velocity_gamma_is_exceeded_by_frozen_loops_of_the_moving_arm(
     dq = np.sign(dq) * spec.velocity_bound  # velocity vertices
     pts = model.at(rho)
     X, _ = lmi.x_of(pts, res.Xc)
+    N = lmi.n_of(pts, res.Nc)  # the loop LMI (12) is about: A + N - B2 K
     K = model.gain(X)
-    norms = [hinf_norm(_frozen_A(spec, rho[k], dq[k]) - model.B2 @ K[k], model.B1,
+    norms = [hinf_norm(_frozen_A(spec, rho[k], dq[k]) + N[k] - model.B2 @ K[k], model.B1,
                        np.vstack([model.C1, -K[k]]))[0] for k in range(len(rho))]
     assert max(norms) > res.gamma * 1.05

@@ -205,6 +205,10 @@ def _rob_cfg(over: dict) -> dict:
      "robustness.parametric.I.spread", "0.34"),                    # 3 sigma beyond -100 %
     ({"study": {"item_studies": {"all": ["dac"]}}},
      "robustness.study.item_studies", "'all'"),                    # the main study's name
+    ({"coulomb": {"low_Nm": [0.0, -0.01, 0.0]}},
+     "robustness.coulomb.low_Nm", "-0.01"),                        # a negative dry friction
+    ({"coulomb": {"low_Nm": [0.0, 0.03, 0.0]}},
+     "robustness.coulomb.high_Nm", "0.02"),                        # an inverted range
 ])
 def test_an_impossible_study_names_its_key_and_value(over, key, value):
     with pytest.raises(ConfigError) as err:
@@ -218,6 +222,7 @@ def test_an_impossible_study_names_its_key_and_value(over, key, value):
     ({"study": {"plants": 0}}, "robustness.study.plants", "0"),
     ({"study": {"item_studies": {"friction": ["colomb"]}}},
      "robustness.study.item_studies.friction.0", "colomb"),       # an unknown item
+    ({"gravity": {"enabled": True}}, "robustness", "gravity"),      # an unknown item key
 ])
 def test_the_schema_refuses_bad_study_values(over, key, value):
     with pytest.raises(ConfigError) as err:
@@ -233,3 +238,60 @@ def test_a_centre_of_mass_that_could_leave_its_link_is_refused_before_sampling()
     with pytest.raises(ConfigError, match=r"robustness.parametric.lc.spread' = 0.2.*lc1"):
         check_study(rob, arm)
     check_study(rob, ARM)  # Table I's centres of mass stay inside with 20 %
+
+
+# ------------------------------------------------------------------------ report section
+def _section_inputs():
+    """Four plants, the main study only: on the underactuated runs plant 0 diverges with
+    game theory, plant 1 with quasi-LPV, plant 2 with both; a claim comparing the two runs,
+    a claim on the designs only, and a disturbance ratio whose lower bound is near the
+    paper's value."""
+    from replicate.robustness_shard import CLAIM_COLUMNS, METRIC_COLUMNS
+    from replicate.vocabulary import RUNS
+
+    div = {("underactuated", "game_theory"): {0, 2}, ("underactuated", "quasi_lpv"): {1, 2}}
+    rows = []
+    for e, c in RUNS:
+        for i in range(4):
+            d = i in div.get((e, c), set())
+            rows.append({"study": MAIN_STUDY, "plant": i, "experiment": e, "controller": c,
+                         "diverged": d, **{m: (np.nan if d else 1.0)
+                                           for m in METRIC_COLUMNS[5:13]},
+                         "diverged_time_s": 4.0 if d else np.nan,
+                         "diverged_joint": 1 if d else 0,
+                         "diverged_reason": "error" if d else "", "last_phase": "APA_u"})
+    sm = pd.DataFrame(rows, columns=list(METRIC_COLUMNS))
+    cl = []
+    for i in range(4):
+        bad = [f"underactuated/{c}" for (_, c), s in div.items() if i in s]
+        cl.append((MAIN_STUDY, i, "C-X", "not evaluated" if bad else "supported",
+                   1.0, 2.0, np.nan, f"{bad[0]} diverged" if bad else ""))
+        cl.append((MAIN_STUDY, i, "C-G", "supported", 1.0, 2.0, np.nan, ""))
+    claims = pd.DataFrame(cl, columns=list(CLAIM_COLUMNS))
+    run = "underactuated/game_theory"
+    numbers = pd.DataFrame({"study": MAIN_STUDY, "plant": range(4), "id": "DR-VI-B",
+                            "run": run, "value": [np.nan, 0.30001, np.nan, 0.30002]})
+    inputs = {"C-X": ["underactuated/quasi_lpv", "underactuated/game_theory"],
+              "C-G": ["gains:quasi_lpv/APA_u", "gains:game_theory/APA_u"]}
+    return sm, claims, numbers, inputs
+
+
+def test_the_section_states_design_claims_divergences_and_near_bounds_plainly():
+    from replicate.robustness_report import section
+
+    sm, claims, numbers, inputs = _section_inputs()
+    rob = merge(copy.deepcopy(ROB), {"study": {"plants": 4}})
+    rob["study"]["item_studies"] = {}  # the main study only
+    text = section(sm, claims, numbers, {"C-X": "supported", "C-G": "supported"},
+                   {("DR-VI-B", "underactuated/game_theory"): 0.3002}, {"DR-VI-B": 0.3}, rob,
+                   claim_inputs=inputs)
+    lines = text.splitlines()
+    design = next(x for x in lines if x.startswith("- **Independent of the plant**"))
+    assert "C-G" in design and "C-X" not in design
+    assert not any(x.startswith("- **Unchanged**") and "C-G" in x for x in lines)
+    assert ("C-X on 3 of 4 plants: underactuated/quasi_lpv alone 1, "
+            "underactuated/game_theory alone 1, both runs 1.") in text
+    nums = next(x for x in lines if x.startswith("- **Numbers**"))
+    # the 5 % bound 0.3000105 must not print as the paper's 0.3; the survivors are said
+    assert "range 0.30001-0.30002, over the 2 of 4 plants that did not diverge" in nums
+    assert "| C-G | supported | 4/4" in text and "independent of the plant |" in text

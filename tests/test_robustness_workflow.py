@@ -48,6 +48,7 @@ def _tables(repo) -> dict:
     return {p: pd.read_parquet(repo / p) for p in [ROBUSTNESS_PLANTS, *TARGETS]}
 
 
+@pytest.mark.slow
 def test_the_default_run_makes_the_study(clean_run, config, arm):
     st = config["robustness"]["study"]
     plants = pd.read_parquet(clean_run / ROBUSTNESS_PLANTS)
@@ -86,6 +87,7 @@ def _submitted(log) -> list[tuple[str, str]]:
     return sorted(out)
 
 
+@pytest.mark.slow
 def test_shards_through_a_cluster_executor_equal_one_local_shard(done_copy, clean_run,
                                                                  tmp_path):
     pytest.importorskip("snakemake_executor_plugin_cluster_generic")  # test extras
@@ -116,12 +118,22 @@ def test_shards_through_a_cluster_executor_equal_one_local_shard(done_copy, clea
     assert len(a[ROBUSTNESS_METRICS_TABLE]) == 4 * len(RUNS)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("bad, key, value", [
     ({"robustness": {"study": {"shard_size": 0}}}, "shard_size", "0"),
     ({"robustness": {"parametric": {"I": {"distribution": "uniform", "spread": 1.0}}}},
-     "robustness.parametric.I.spread", "1.0"),
-])
+     "robustness.parametric.I.spread", "1.0"),            # zero inertia for a possible draw
+    ({"robustness": {"parametric": {"m": {"distribution": "normal", "spread": 0.4}}}},
+     "robustness.parametric.m.spread", "0.4"),            # a -120 % error: a negative mass
+    ({"robustness": {"payload": {"low_kg": -0.05}}}, "low_kg", "-0.05"),  # negative payload
+    ({"robustness": {"study": {"item_studies": {"friction": ["colomb"]}}}},
+     "item_studies", "colomb"),                           # an unknown item in a study
+    ({"robustness": {"gravity": {"enabled": True}}}, "robustness", "gravity"),  # unknown item
+], ids=["shard_size_0", "zero_inertia", "negative_mass", "negative_payload",
+        "unknown_study_item", "unknown_item"])
 def test_bad_study_input_stops_before_any_job(tmp_path, bad, key, value):
+    """The check runs at parse time (common.smk: schema, then check_config): Snakemake
+    stops with the key and the value, and no job has run (no results, no logs)."""
     repo = copy_workflow(ROOT, tmp_path / "repo")
     cfg = tmp_path / "bad.yaml"
     cfg.write_text(yaml.safe_dump(bad))
@@ -132,19 +144,25 @@ def test_bad_study_input_stops_before_any_job(tmp_path, bad, key, value):
     assert "rule robustness_plants" not in proc.out
 
 
-def _rules() -> set[str]:
-    text = "\n".join(p.read_text() for p in (ROOT / "workflow" / "rules").glob("*.smk"))
-    text += (ROOT / "Snakefile").read_text()
-    return (set(re.findall(r"^rule (\w+):", text, re.M))
-            | set(re.findall(r"^use rule \w+ as (\w+)", text, re.M)))
+def _rules() -> tuple[set[str], set[str]]:
+    """Every rule of the workflow, and the targets among them (rules without a job: no
+    ``shell:``, ``run:`` or ``script:``, nothing but inputs)."""
+    text = "\n".join(p.read_text() for p in sorted((ROOT / "workflow" / "rules").glob("*.smk")))
+    text += "\n" + (ROOT / "Snakefile").read_text()
+    rules = (set(re.findall(r"^rule (\w+):", text, re.M))
+             | set(re.findall(r"^use rule \w+ as (\w+)", text, re.M)))
+    bodies = re.split(r"^(?=rule \w+:|use rule |\S)", text, flags=re.M)
+    targets = {m.group(1) for b in bodies if (m := re.match(r"rule (\w+):", b))
+               and not re.search(r"^\s+(shell|run|script|notebook|wrapper):", b, re.M)}
+    return rules, targets
 
 
 def test_the_slurm_profile_gives_every_job_rule_its_resources():
     prof = yaml.safe_load((ROOT / "profiles" / "slurm" / "config.yaml").read_text())
     assert prof["executor"] == "slurm"
-    targets = {"all", "all_figures", "sensitivity"}  # rules without a job of their own
-    rules = _rules()
-    assert targets <= rules
+    rules, targets = _rules()
+    assert {"all", "all_figures", "sensitivity"} <= targets  # rules without a job of their own
+    assert not targets & {"robustness_shard", "simulate", "sens_simulate", "l2gain_design"}
     assert set(prof["set-resources"]) == rules - targets
     known = {"runtime", "mem_mb", "cpus_per_task", "slurm_partition", "slurm_account"}
     for rule, res in prof["set-resources"].items():
@@ -153,6 +171,7 @@ def test_the_slurm_profile_gives_every_job_rule_its_resources():
     assert 10_000 <= large["robustness"]["study"]["plants"] <= 100_000
 
 
+@pytest.mark.slow
 def test_the_large_study_plans_its_shards(fresh_copy):
     """A dry run of the large study with the SLURM profile: one job per shard."""
     pytest.importorskip("snakemake_executor_plugin_slurm")

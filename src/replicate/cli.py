@@ -76,6 +76,21 @@ COMMANDS = {
                         "distribution and band figures of the study"),
     "robustness-report": ("replicate.commands.robustness", "report",
                           "the robustness section of the comparison report"),
+    "synth-markov-general": ("replicate.commands.general_faults", "synth_markov_general",
+                             "56-mode Markov-jump design, a fault in any joint (issue 15)"),
+    "markov-general-check": ("replicate.commands.general_faults", "markov_general_check",
+                             "LMI check of the 56-mode design; 24- vs 56-mode times"),
+    "synth-game-theory-general": ("replicate.commands.general_faults",
+                                  "synth_game_theory_general",
+                                  "game-theory design of a fault phase of joint 1 or 3"),
+    "synth-quasi-lpv-general": ("replicate.commands.general_faults", "synth_quasi_lpv_general",
+                                "quasi-LPV design of a fault phase of joint 1 or 3"),
+    "simulate-fault": ("replicate.commands.general_faults", "simulate_fault",
+                       "one run of the general-fault study (fault in joint 1, 2 or 3)"),
+    "general-faults-report": ("replicate.commands.general_faults", "general_faults_report",
+                              "result matrix and report section of the general-fault study"),
+    "general-faults-figure": ("replicate.commands.general_faults", "general_faults_figure",
+                              "joint positions of the runs of one fault, overlaid"),
 }
 """Command name -> (module, function, one-line description)."""
 

@@ -171,9 +171,18 @@ def _check_game_theory(cfg: dict) -> None:
 
 
 def _check_quasi_lpv(cfg: dict) -> None:
-    for phase in PHASES:
-        p = cfg["quasi_lpv"][phase]
-        key = f"quasi_lpv.{phase}"
+    from replicate.fault_vocabulary import FAULT_PHASE_PARTITIONS, NEW_FAULT_PHASES
+
+    slices = [(f"quasi_lpv.{ph}", cfg["quasi_lpv"][ph]) for ph in PHASES]
+    for ph in NEW_FAULT_PHASES:  # issue 15 (A-GF-7): rho must be a state of x_c (6)
+        key, p = f"general_faults.quasi_lpv.{ph}", cfg["general_faults"]["quasi_lpv"][ph]
+        q_c = FAULT_PHASE_PARTITIONS[ph][1]
+        for name in p["scheduling"]:
+            if not (name[-5:-4].isdigit() and int(name[-5:-4]) in q_c):
+                _fail(f"{key}.scheduling", p["scheduling"], f"q<j>_err / dq<j>_err with j "
+                      f"a controlled joint of {ph}, q_c = {list(q_c)}")
+        slices.append((key, p))
+    for key, p in slices:
         m = len(p["scheduling"])
         check_box(f"{key}.box_deg", p["box_deg"])
         if len(p["box_deg"]) != m:

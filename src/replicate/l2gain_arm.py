@@ -183,15 +183,16 @@ def _qlpv_envelope(meta: dict, part):
     joints, has = tuple(part.controlled), ~np.isnan(ranges[:, 0])
 
     def envelope(contexts):
-        out_box = out_vel = 0
+        out_box = out_vel = out_env = 0
         for ctx in contexts:
             rho = _error(ctx, joints)[sched]
-            out_box += bool(np.any(rho < box[:, 0]) or np.any(rho > box[:, 1]))
+            b = bool(np.any(rho < box[:, 0]) or np.any(rho > box[:, 1]))
             dq = ctx.x[3:][has]
-            out_vel += bool(np.any((dq < ranges[has, 0]) | (dq > ranges[has, 1])))
+            v = bool(np.any((dq < ranges[has, 0]) | (dq > ranges[has, 1])))
+            out_box, out_vel, out_env = out_box + b, out_vel + v, out_env + (b or v)
         n = max(len(contexts), 1)
         return {"outside_box": out_box / n, "outside_velocity": out_vel / n,
-                "velocity_mode": mode}
+                "outside_envelope": out_env / n, "velocity_mode": mode}
 
     return envelope
 

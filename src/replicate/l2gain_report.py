@@ -19,9 +19,16 @@ from __future__ import annotations
 import math
 
 from replicate.markdown import markdown_table as _md
-from replicate.vocabulary import L2GAIN_FIGURE, L2GAIN_MJLS, PHASE_GAINS, l2gain_designs
+from replicate.vocabulary import (
+    CONTROLLERS,
+    L2GAIN_FIGURE,
+    L2GAIN_MJLS,
+    PHASE_GAINS,
+    QUASI_LPV_VARIANTS,
+    l2gain_designs,
+)
 
-__all__ = ["COLUMNS", "table", "markdown_table", "section"]
+__all__ = ["COLUMNS", "table", "markdown_table", "quasi_lpv_variants", "section"]
 
 COLUMNS = ("controller", "phase", "variant", "gamma_certified", "gamma_empirical", "ratio",
            "violated")
@@ -68,6 +75,42 @@ def markdown_table(records: list[dict]) -> str:
                               "frozen at rest")}
     fmt["ratio"] = ".4f"
     return _md(cols, rows, formats=fmt)
+
+
+def quasi_lpv_variants(records: list[dict]) -> str:
+    """Per phase, the certified quasi-LPV design beside the paper's zero-velocity design:
+    each one's gamma, empirical gain, ratio and its worst run's share of samples outside
+    its own certified envelope ("" when the records hold no phase with both variants).
+
+    >>> r = lambda v, g, e: {"controller": "quasi_lpv", "phase": "AAA", "variant": v,
+    ...     "gamma_certified": g, "gamma_empirical": e, "ratio": e / g, "violated": e > g,
+    ...     "worst": {"outside_velocity": 0.0 if v == "certified" else 1.0}}
+    >>> print(quasi_lpv_variants([r("certified", 1.25, 1.0), r("zero_velocity", 1.03, 1.1)]
+    ...                          ).splitlines()[2])
+    | AAA | 1.25 | 1 | 0.8000 | 0% | 1.03 | 1.1 | 1.0680 | 100% | no | yes |
+    """
+    qlpv = CONTROLLERS[1]
+    by = {(r["phase"], r["variant"]): r for r in records if r["controller"] == qlpv}
+    phases = [p for p in dict.fromkeys(ph for ph, _ in by)
+              if all((p, v) in by for v in QUASI_LPV_VARIANTS)]
+    if not phases:
+        return ""
+    cert, zero = QUASI_LPV_VARIANTS[:2]
+
+    def cells(r):
+        w = r.get("worst", {})
+        env = w.get("outside_envelope", w.get("outside_velocity", math.nan))
+        return [r["gamma_certified"], r["gamma_empirical"], r["ratio"],
+                "n/a" if math.isnan(env) else f"{env:.0%}"]
+
+    cols = [f"{c} {v}" for v in (cert, zero) for c in
+            ("gamma", "empirical", "ratio", "outside envelope (worst run)")]
+    rows = [[p, *cells(by[p, cert]), *cells(by[p, zero]),
+             "yes" if by[p, cert]["violated"] else "no",
+             "yes" if by[p, zero]["violated"] else "no"] for p in phases]
+    fmt = {c: ".5g" for c in cols if c.startswith(("gamma", "empirical"))}
+    fmt.update({c: ".4f" for c in cols if c.startswith("ratio")})
+    return _md(["phase", *cols, f"violated {cert}", f"violated {zero}"], rows, formats=fmt)
 
 
 def _method(records: list[dict]) -> str:
@@ -138,6 +181,12 @@ def section(records: list[dict]) -> str:
           f"{r['gamma_empirical']:.6g} > gamma {r['gamma_certified']:.6g} "
           f"(+{100 * (r['ratio'] - 1):.3g} %). Reason: {r.get('reason') or 'not known'}."
           for r in bad]
+    side = quasi_lpv_variants(recs)
+    if side:
+        L += ["", "Quasi-LPV: the certified design (LMI (12) over the joint-velocity box, "
+              "A-QLPV-3) beside the paper's zero-velocity design (125 LMIs, A at dq = 0, "
+              "A-QLPV-15); the share of the worst run's samples outside each design's own "
+              "certified envelope (A-QLPV-14):", "", side]
     L += ["", "Per controller and variant:", "", *_reading(recs)]
     mj = [r for r in recs if r["variant"] == L2GAIN_MJLS]
     for r in mj:

@@ -135,7 +135,9 @@ def check_robustness(rob: dict) -> dict:
         if item not in rob:
             continue
         lo, hi = (np.atleast_1d(np.asarray(rob[item][k], dtype=float)) for k in (lo_key, hi_key))
-        if lo.shape != hi.shape or np.any(lo < 0) or np.any(hi < lo):
+        if np.any(lo < 0):  # a negative payload mass or Coulomb torque
+            _fail(f"robustness.{item}.{lo_key}", rob[item][lo_key], f"0 <= {lo_key} (per joint)")
+        if lo.shape != hi.shape or np.any(hi < lo):
             _fail(f"robustness.{item}.{hi_key}", rob[item][hi_key],
                   f"0 <= {lo_key} <= {hi_key} (per joint)", f"{lo_key} = {rob[item][lo_key]}")
     if "coulomb" in rob and not rob["coulomb"]["smoothing_deg_s"] > 0:

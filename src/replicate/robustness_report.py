@@ -116,13 +116,14 @@ def _divergence(sm, studies) -> tuple[list[str], list[str]]:
     return table, said
 
 
-def _claims(fr, studies) -> list[str]:
+def _claims(fr, studies, design=frozenset()) -> list[str]:
     rows = []
     for claim, g in fr.groupby("claim", sort=False):
         by = {r["study"]: r for _, r in g.iterrows()}
         m = by[MAIN_STUDY]
         rows.append([claim, m["nominal"], *[_frac(by[s]) for s in studies],
-                     m["diverged"], m["conclusion"]])
+                     m["diverged"], "independent of the plant" if claim in design
+                     else m["conclusion"]])
     return markdown_table(["claim", "nominal", *[f"holds ({s})" for s in studies],
                            f"not evaluated, diverged ({MAIN_STUDY})",
                            f"conclusion ({MAIN_STUDY})"], rows).splitlines()
@@ -152,10 +153,21 @@ def _metrics(sm, pct, studies) -> list[str]:
     return markdown_table(["run", "study", "diverged", *cols], rows).splitlines()
 
 
-def _changes(fr, nr, said) -> list[str]:
-    """The plain statement: which conclusions change with plant error and which don't."""
+def _changes(fr, nr, said, design=frozenset(), split=()) -> list[str]:
+    """The plain statement: which conclusions change with plant error and which don't.
+
+    ``design``: the claims on design quantities only (no run among their inputs: the same on
+    every plant), stated apart so that they are not read as evidence of robustness;
+    ``split``: the sentences of :func:`_diverged_runs`."""
     main = fr[fr["study"] == MAIN_STUDY]
     L = ["### What changes with plant error, and what does not", ""]
+    fixed = main[main["claim"].isin(design)]
+    if len(fixed):
+        L.append(f"- **Independent of the plant** ({len(fixed)} claims, design quantities "
+                 "only, the same on every plant by construction): "
+                 + "; ".join(f"{r['claim']} (nominal: {r['nominal']})"
+                             for _, r in fixed.iterrows()) + ".")
+    main = main[~main["claim"].isin(design)]
     for kind in ("unchanged", "reversed", "depends on the plant", "not evaluated"):
         sel = main[main["conclusion"] == kind]
         if not len(sel):
@@ -165,16 +177,67 @@ def _changes(fr, nr, said) -> list[str]:
         L.append(f"- **{kind.capitalize()}** ({len(sel)} claims): {items}.")
         if kind != "unchanged":
             L += _attribution(fr, sel)
-    m = nr[nr["study"] == MAIN_STUDY]
-    ins = [f"{r['id']} [{r['run']}]" for _, r in m.iterrows() if r["inside"]]
-    out = [f"{r['id']} [{r['run']}] (paper {_g(r['paper'])}, range {_g(r['low'], 3)}-"
-           f"{_g(r['high'], 3)})" for _, r in m.iterrows() if not r["inside"]]
-    L.append(f"- **Numbers**: the paper's value is inside the plants' range for "
-             f"{len(ins)} of {len(m)}: {', '.join(ins) or 'none'}; outside for "
-             f"{', '.join(out) or 'none'}.")
+    L += _numbers_statement(nr[nr["study"] == MAIN_STUDY])
     if said:
         L.append("- **Divergence** (main study): " + " ".join(said))
+    if split:
+        L.append("- **Claims left unevaluated by a divergence** (main study; which of the "
+                 "claim's runs diverged, on the same plants): " + " ".join(split))
     return L + [""]
+
+
+def _near(x: float, ref: float) -> str:
+    """``x`` with enough digits (3 to 8) not to print as ``ref`` when it differs from it.
+
+    >>> _near(0.29996, 0.3), _near(0.396, 0.3)
+    ('0.29996', '0.396')
+    """
+    for d in range(3, 9):
+        if x == ref or _g(x, d) != _g(ref, d):
+            return _g(x, d)
+    return _g(x, 9)
+
+
+def _numbers_statement(m) -> list[str]:
+    """Which of the paper's numbers fall inside the plants' range (over the plants that
+    did not diverge in the run: how many is said where some did)."""
+    def over(r) -> str:
+        text = (f", over the {r['n_finite']} of {r['n']} plants that did not diverge"
+                if r["n_nan"] else "")
+        return text + (f"; infinite on {r['n_inf']} plants" if r["n_inf"] else "")
+
+    ins = [f"{r['id']} [{r['run']}]{over(r)}" for _, r in m.iterrows() if r["inside"]]
+    out = [f"{r['id']} [{r['run']}] (paper {_g(r['paper'])}, range {_near(r['low'], r['paper'])}"
+           f"-{_near(r['high'], r['paper'])}{over(r)})" for _, r in m.iterrows()
+           if not r["inside"]]
+    return [f"- **Numbers**: the paper's value is inside the plants' range for "
+            f"{len(ins)} of {len(m)}: {'; '.join(ins) or 'none'}; outside for "
+            f"{'; '.join(out) or 'none'}."]
+
+
+def _diverged_runs(sm, fr, claim_inputs: Mapping[str, Sequence[str]]) -> list[str]:
+    """For each claim of the main study not evaluated on some plants because a run
+    diverged: on how many plants each of its runs diverged alone, and all of them at once
+    (for a comparison of controllers this is itself a robustness result)."""
+    main = sm[sm["study"] == MAIN_STUDY]
+    div = {(e, c): set(g.loc[g["diverged"], "plant"])
+           for (e, c), g in main.groupby(["experiment", "controller"])}
+    out = []
+    for _, r in fr[(fr["study"] == MAIN_STUDY) & (fr["diverged"] > 0)].iterrows():
+        runs = [tuple(x.split("/")) for x in claim_inputs.get(r["claim"], ())
+                if not x.startswith("gains:")]
+        sets = [div.get(run, set()) for run in runs]
+        if len(runs) < 2:
+            continue
+        every = set.intersection(*sets)
+        alone = []
+        for i, run in enumerate(runs):
+            others = set().union(*(t for j, t in enumerate(sets) if j != i))
+            alone.append(f"{'/'.join(run)} alone {len(sets[i] - others)}")
+        both = "both runs" if len(runs) == 2 else f"all {len(runs)} runs"
+        out.append(f"{r['claim']} on {r['diverged']} of {r['plants']} plants: "
+                   + ", ".join(alone) + f", {both} {len(every)}.")
+    return out
 
 
 def _attribution(fr, sel) -> list[str]:
@@ -190,23 +253,30 @@ def _attribution(fr, sel) -> list[str]:
 
 def section(study_metrics, claims, numbers, nominal_claims: Mapping[str, str],
             nominal_numbers: Mapping, paper: Mapping[str, float], rob: dict,
-            figures: Sequence[str] = ()) -> str:
+            figures: Sequence[str] = (),
+            claim_inputs: Mapping[str, Sequence[str]] | None = None) -> str:
     """The Markdown section (starts with :data:`TITLE`).
 
     ``nominal_claims`` maps a claim id to its verdict on the paper-figure runs,
     ``nominal_numbers`` ``(id, run)`` to the value there, ``paper`` a number id to the
     paper's value; ``rob`` is the ``robustness`` section (with ``study`` and ``summary``);
-    ``figures`` the PNG files linked at the end (paths relative to ``results/``).
+    ``figures`` the PNG files linked at the end (paths relative to ``results/``);
+    ``claim_inputs`` a claim id to its inputs (``claims.csv``: runs ``<experiment>/
+    <controller>`` and designs ``gains:...``), for the claims on designs only and for which
+    run diverged.
     """
     sm_cfg = rob["summary"]
     fr = claim_fractions(claims, dict(nominal_claims), sm_cfg["confidence"],
                          sm_cfg["unchanged_fraction"])
     nr = number_ranges(numbers, dict(paper), dict(nominal_numbers), sm_cfg["range_pct"])
     div_table, said = _divergence(study_metrics, list(study_sections(rob)))
+    inputs = dict(claim_inputs or {})
+    design = frozenset(c for c, ins in inputs.items()
+                       if ins and all(x.startswith("gains:") for x in ins))
     L = _intro(rob)
-    L += _changes(fr, nr, said)
+    L += _changes(fr, nr, said, design, _diverged_runs(study_metrics, fr, inputs))
     studies = list(study_sections(rob))
-    L += ["### Claims on every plant", ""] + _claims(fr, studies) + [""]
+    L += ["### Claims on every plant", ""] + _claims(fr, studies, design) + [""]
     L += ["### Table IV and the disturbance ratios as distributions", ""]
     L += _numbers(nr, studies)
     L += ["", "### Divergence per run and study", ""] + div_table

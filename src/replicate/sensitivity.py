@@ -36,7 +36,65 @@ from pathlib import Path
 from replicate.errors import ConfigError
 
 __all__ = ["REGISTRY_KEY", "Choice", "Variant", "load_registry", "expand_key", "get", "apply",
-           "diff", "variants", "select", "check_variants", "CLAIM_PREFIX"]
+           "diff", "variants", "select", "check_variants", "CLAIM_PREFIX", "SENSITIVITY_DIR",
+           "DEFAULT_VARIANT", "SENSITIVITY_TABLE", "SENSITIVITY_SECTION", "variant_path",
+           "variant_numbers",
+           "tornado_figure", "headline_quantities"]
+
+SENSITIVITY_DIR = "results/sensitivity"
+"""Folder of the study: each variant's copies of results/ files, the table, the section."""
+
+DEFAULT_VARIANT = "default"
+"""The name of the shipped configuration among the variants."""
+
+SENSITIVITY_TABLE = f"{SENSITIVITY_DIR}/table.parquet"
+"""One row per variant and reproduced number or claim (choice, variant, quantity, value,
+default_value, paper_value)."""
+
+SENSITIVITY_SECTION = f"{SENSITIVITY_DIR}/report.md"
+"""The study's report section (appended to the comparison when present)."""
+
+
+def variant_path(path: str) -> str:
+    """Where a variant's own copy of a ``results/`` file goes (wildcard ``{variant}``).
+
+    >>> variant_path("results/gains/markov/uarm2.parquet")
+    'results/sensitivity/variants/{variant}/gains/markov/uarm2.parquet'
+    """
+    if not path.startswith("results/"):
+        raise ValueError(f"path = {path!r}: a variant copies files under results/ only")
+    return f"{SENSITIVITY_DIR}/variants/{{variant}}/{path.removeprefix('results/')}"
+
+
+def variant_numbers(variant: str = "{variant}") -> str:
+    """A variant's reproduced numbers and claim verdicts (before the gather).
+
+    >>> variant_numbers("default")
+    'results/sensitivity/variants/default/numbers.parquet'
+    """
+    return f"{SENSITIVITY_DIR}/variants/{variant}/numbers.parquet"
+
+
+def tornado_figure(quantity: str) -> list[str]:
+    """The PDF and PNG of a headline number's tornado figure.
+
+    >>> tornado_figure("T4-markovian")
+    ['figures/sensitivity/tornado_T4-markovian.pdf', 'figures/sensitivity/tornado_T4-markovian.png']
+    """
+    slug = re.sub(r"[^A-Za-z0-9_.-]+", "_", quantity).strip("_")
+    return [f"figures/sensitivity/tornado_{slug}.{ext}" for ext in ("pdf", "png")]
+
+
+def headline_quantities(gamma_ids, table4_controllers, ratio_runs) -> list[str]:
+    """The numbers drawn as tornado figures: gamma of each design (ids of
+    ``data/reference/gamma.csv``), the Table IV energies (``T4-<controller>``), the
+    disturbance ratios (``<id> [<experiment>/<controller>]`` for each run).
+
+    >>> headline_quantities(["G-1"], ["markovian"], [("D-1", "e", "c")])
+    ['G-1', 'T4-markovian', 'D-1 [e/c]']
+    """
+    return ([*gamma_ids] + [f"T4-{c}" for c in table4_controllers]
+            + [f"{i} [{e}/{c}]" for i, e, c in ratio_runs])
 
 REGISTRY_KEY = "sensitivity.registry"
 CLAIM_PREFIX = "compare.claim_params"

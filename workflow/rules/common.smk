@@ -100,10 +100,10 @@ def table_outputs(n):
 
 
 # --- the sensitivity study (workflow/rules/sensitivity.smk) ---------------------------------
-SENS = "results/sensitivity"
-SENS_DEFAULT = "default"
-SENS_TABLE = f"{SENS}/table.parquet"
-SENS_SECTION = f"{SENS}/report.md"
+SENS = S.SENSITIVITY_DIR
+SENS_DEFAULT = S.DEFAULT_VARIANT
+SENS_TABLE = S.SENSITIVITY_TABLE
+SENS_SECTION = S.SENSITIVITY_SECTION
 DESIGNS = [(c, p) for c in V.PHASE_GAINS for p in V.PHASES] + [
     (c, None) for c in V.CONTROLLERS if c not in V.PHASE_GAINS]
 
@@ -121,12 +121,11 @@ S.check_variants(SENS_VARIANTS, config, lambda c: validate_config(c, workflow.ba
 SENS_CONFIGS = {SENS_DEFAULT: config, **{v.name: S.apply(config, v.overrides)
                                          for v in SENS_VARIANTS}}
 SENS_WILDCARD = "|".join(re.escape(name) for name in SENS_CONFIGS)
-SENS_HEADLINE = (
-    [r["id"] for r in _reference_rows("gamma.csv")]
-    + [f"T4-{r['controller']}" for r in _reference_rows("table4_energy.csv")]
-    + [f"{r['id']} [{e}/{c}]" for r in _reference_rows("disturbance_ratio.csv")
-       for e, c in V.RUNS if e == r["experiment"]]
-)
+SENS_HEADLINE = S.headline_quantities(
+    [r["id"] for r in _reference_rows("gamma.csv")],
+    [r["controller"] for r in _reference_rows("table4_energy.csv")],
+    [(r["id"], e, c) for r in _reference_rows("disturbance_ratio.csv")
+     for e, c in V.RUNS if e == r["experiment"]])
 """The numbers drawn as tornado figures: gamma of each design, Table IV, the ratios."""
 
 
@@ -135,10 +134,7 @@ def sens_config(variant):
     return SENS_CONFIGS[variant]
 
 
-def sens_pattern(path):
-    """Where a variant's own copy of a results/ file goes (wildcard {variant})."""
-    rel = path.removeprefix("results/")
-    return f"{SENS}/variants/{{variant}}/{rel}"
+sens_pattern = S.variant_path  # a variant's own copy of a results/ file (wildcard {variant})
 
 
 def _design_changed(variant, controller, phase):
@@ -175,20 +171,19 @@ def sens_trajectory(variant, experiment, controller):
     return path
 
 
-def sens_figure(quantity):
-    """The PDF and PNG of a headline number's tornado figure."""
-    slug = re.sub(r"[^A-Za-z0-9_.-]+", "_", quantity).strip("_")
-    return [f"figures/sensitivity/tornado_{slug}.{ext}" for ext in ("pdf", "png")]
+sens_figure = S.tornado_figure  # the PDF and PNG of a headline number's tornado figure
 
 
 def optional_sections():
-    """Report sections of studies outside the default run (the sensitivity study), when
+    """Report sections of studies outside the default run (sensitivity, general faults), when
     their last results exist: ``(paths, digest)``. They are params, not inputs, of the
     report, so the default run never runs those studies; the digest reruns the report when
     a study's results change."""
     import hashlib
 
-    paths = [p for p in (SENS_SECTION,) if os.path.isfile(p)]
+    from replicate.fault_vocabulary import GENERAL_SECTION  # issue 15 (general_faults.smk)
+
+    paths = [p for p in (SENS_SECTION, GENERAL_SECTION) if os.path.isfile(p)]
     digest = hashlib.sha256(b"".join(open(p, "rb").read() for p in paths)).hexdigest()
     return " ".join(shlex.quote(p) for p in paths), digest
 

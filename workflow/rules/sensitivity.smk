@@ -76,7 +76,7 @@ rule sens_evaluate:
         reference=reference(*REFERENCE_FILES),
         code=code("sensitivity-evaluate"),
     output:
-        numbers=f"{SENS}/variants/{{variant}}/numbers.parquet",
+        numbers=S.variant_numbers(),
     params:
         cfg=lambda w: json.dumps(sens_config(w.variant)["compare"], sort_keys=True),
     log:
@@ -93,13 +93,13 @@ rule sens_evaluate:
 
 rule sens_gather:
     input:
-        default=f"{SENS}/variants/{SENS_DEFAULT}/numbers.parquet",
-        numbers=[f"{SENS}/variants/{v.name}/numbers.parquet" for v in SENS_VARIANTS],
+        default=S.variant_numbers(SENS_DEFAULT),
+        numbers=[S.variant_numbers(v.name) for v in SENS_VARIANTS],
         code=code("sensitivity-gather"),
     output:
         table=SENS_TABLE,
     params:
-        numbers=" ".join(f"{v.name}={SENS}/variants/{v.name}/numbers.parquet"
+        numbers=" ".join(f"{v.name}={S.variant_numbers(v.name)}"
                          for v in SENS_VARIANTS),
     log:
         "logs/sensitivity/gather.log",

@@ -236,8 +236,10 @@ def report(argv: list[str]) -> int:
     cfg = json_arg(args.params, "--params")
     refdir = reference_folder(args.reference)
     ctx = _nominal(args.trajectories, args.gains)
-    nc = {r[2]: r[3] for r in claim_rows(load_claims(refdir), ctx, [], cfg["compare"],
-                                         "nominal", -1)}
+    claims = load_claims(refdir)
+    nc = {r[2]: r[3] for r in claim_rows(claims, ctx, [], cfg["compare"], "nominal", -1)}
+    inputs = {r["id"]: [x.strip() for x in r["inputs"].split(";") if x.strip()]
+              for _, r in claims.iterrows()}
     specs = number_specs(cfg["experiments"])
     nn = {(r[2], r[3]): r[4] for r in number_rows(specs, ctx, [], cfg["compare"]
                                                   ["energy_method"], "nominal", -1)}
@@ -247,7 +249,7 @@ def report(argv: list[str]) -> int:
         raise ValueError(f"--reference: no paper value for {missing}")
     figs = [f if Path(f).is_absolute() else f"../{f}" for f in args.figures]  # from results/
     text = section(_read(args.study_metrics), _read(args.claims), _read(args.numbers), nc, nn,
-                   paper, cfg["robustness"], figs)
+                   paper, cfg["robustness"], figs, inputs)
     with io.atomic_write(args.out) as tmp:
         tmp.write_text(text, encoding="utf-8")
     print(f"robustness-report: wrote {args.out}")

@@ -76,6 +76,11 @@ def synth_quasi_lpv(argv: list[str]) -> int:
     if not res.design.certificate.passed:
         print("warning: the certificate check FAILED; the design is flagged "
               "(certificate_passed = 0)", file=sys.stderr)
+    inaccurate = res.info.extra["solves"].count("optimal_inaccurate")
+    if inaccurate:  # A-QLPV-13: kept, recorded in the metadata (synthesis.extra.solves)
+        print(f"warning: {inaccurate} solve(s) ended optimal_inaccurate (primal feasible, "
+              "dual residual and gap within the reduced tolerances); the certificate check "
+              f"{'passed' if res.design.certificate.passed else 'FAILED'}", file=sys.stderr)
     _write(res, args.out)
     return 0
 

@@ -19,6 +19,11 @@ schur`). The embedding certifies infeasibility: a returned status is one of
   ``|pcost - dcost|`` <= ``tol_gap_abs`` or <= ``tol_gap_rel max(1, min(|pcost|, |dcost|))``;
 * ``primal_infeasible`` / ``dual_infeasible`` -- a certificate ``z`` (``z >= 0``,
   ``||G'z|| <= tol_infeas (-h'z)``) or ``x`` (``||Gx + s|| <= tol_infeas (-c'x)``);
+* ``optimal_inaccurate`` -- the iteration stalled (``numerical_error`` or ``max_iterations``
+  below) at a point whose primal residual still meets ``tol_feas`` and whose dual residual
+  and gap meet the reduced tolerances ``reduced_tol_feas``, ``reduced_tol_gap_abs`` /
+  ``reduced_tol_gap_rel`` (Clarabel's ``AlmostSolved``, same defaults); the primal point,
+  which carries the LMIs, is feasible, only its optimality is certified less tightly;
 * ``max_iterations`` or ``numerical_error`` (a scaling or the Schur complement lost
   definiteness, or the step length collapsed).
 
@@ -48,8 +53,8 @@ import scipy.linalg as sla
 
 __all__ = ["IPMResult", "solve", "STATUSES"]
 
-STATUSES = ("optimal", "primal_infeasible", "dual_infeasible", "max_iterations",
-            "numerical_error")
+STATUSES = ("optimal", "optimal_inaccurate", "primal_infeasible", "dual_infeasible",
+            "max_iterations", "numerical_error")
 
 
 @dataclass
@@ -306,9 +311,22 @@ def _step(P, pt: _Point, res, step: float) -> _Point:
         tau=pt.tau + alpha * dt, kappa=pt.kappa + alpha * dk)
 
 
+def _almost_solved(info: dict, tol_feas, tol_dual, tol_gap_abs, tol_gap_rel) -> bool:
+    """The last normalised iterate: primal residual within ``tol_feas``, dual residual and
+    gap within the reduced tolerances (``optimal_inaccurate``)."""
+    if not info:
+        return False
+    gap_abs = abs(info["pcost"] - info["dcost"])
+    gap_rel = gap_abs / max(1.0, min(abs(info["pcost"]), abs(info["dcost"])))
+    return bool(info["pres"] <= tol_feas and info["dres"] <= tol_dual
+                and (gap_abs <= tol_gap_abs or gap_rel <= tol_gap_rel))
+
+
 def solve(problem, *, tol_gap_abs: float = 1e-7, tol_gap_rel: float = 1e-6,
           tol_feas: float = 1e-7, tol_infeas: float = 1e-8, max_iter: int = 100,
-          step: float = 0.99, keep_history: bool = False) -> IPMResult:
+          reduced_tol_feas: float = 1e-4, reduced_tol_gap_abs: float = 5e-5,
+          reduced_tol_gap_rel: float = 5e-5, step: float = 0.99,
+          keep_history: bool = False) -> IPMResult:
     """Solve the conic pair of the module docstring for ``problem``.
 
     ``problem`` provides ``nvar``, ``c``, ``h`` (list of (J, s, s)), ``apply(x)`` (``G x``,
@@ -319,7 +337,7 @@ def solve(problem, *, tol_gap_abs: float = 1e-7, tol_gap_rel: float = 1e-6,
     nu = sum(b.shape[0] * b.shape[-1] for b in h)
     cmax, hmax = float(np.abs(c).max(initial=0.0)), _amax(h)
     hist: list[dict] = []
-    status, it, info = "max_iterations", 0, {}
+    status, it, info, normalised = "max_iterations", 0, {}, True
     pt = _Point(np.zeros(problem.nvar), _eye_like(h), _eye_like(h))
     try:
         pt = _Point(*_start(problem))
@@ -335,6 +353,7 @@ def solve(problem, *, tol_gap_abs: float = 1e-7, tol_gap_rel: float = 1e-6,
             if not tau > 1e-100 * max(1.0, pt.kappa):  # tau vanishes: no normalised point
                 status = certificate or "numerical_error"
                 hist.append({"iteration": it, "error": f"tau = {tau:.3g}"})
+                normalised = False  # info belongs to the previous point: no fallback
                 break
             pcost, dcost = cx / tau, -hz / tau
             nx = float(np.abs(pt.x).max(initial=0.0)) / tau
@@ -359,6 +378,10 @@ def solve(problem, *, tol_gap_abs: float = 1e-7, tol_gap_rel: float = 1e-6,
     except _NumericalError as exc:
         status = "numerical_error"
         hist.append({"iteration": it, "error": str(exc)})
+    if normalised and status in ("numerical_error", "max_iterations") and _almost_solved(
+            info, tol_feas, reduced_tol_feas, reduced_tol_gap_abs, reduced_tol_gap_rel):
+        hist.append({"iteration": it, "stalled": status})
+        status = "optimal_inaccurate"
     scale = 1.0 if status in ("primal_infeasible", "dual_infeasible") else 1.0 / pt.tau
     return IPMResult(x=pt.x * scale, z=[b * scale for b in pt.z], status=status,
                      iterations=it, pcost=info.get("pcost", np.nan),

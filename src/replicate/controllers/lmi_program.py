@@ -274,7 +274,7 @@ class ProgramSolver:
                           solve_time_s=res.solve_time_s,
                           extra={"wall_time_s": wall, "build_time_s": 0.0,
                                  "pres": res.pres, "dres": res.dres, "gap": res.gap})
-        if res.status != "optimal":
+        if res.status not in ("optimal", "optimal_inaccurate"):  # inaccurate: A-QLPV-13
             raise SynthesisError(
                 f"{label}: solver SCHUR_IPM returned status {res.status!r} after "
                 f"{res.iterations} iterations (primal residual {res.pres:.3g}, dual residual "

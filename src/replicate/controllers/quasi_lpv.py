@@ -48,7 +48,8 @@ from replicate.controllers import lmi, xn_iteration
 from replicate.controllers import quasi_lpv_envelope as envelope
 from replicate.controllers.base import STATUS_OK, SolverInfo, SynthesisResult
 from replicate.controllers.quasi_lpv_params import KEYS, DesignSpec, parse_params
-from replicate.partition import PARTITIONS, Partition, reduced_dynamics
+from replicate.fault_partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
+from replicate.partition import Partition, reduced_dynamics
 from replicate.state import error_state, velocity_first
 from replicate.vocabulary import QUASI_LPV_VARIANTS as VARIANTS
 

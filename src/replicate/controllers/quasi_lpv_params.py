@@ -25,7 +25,7 @@ import numpy as np
 
 from replicate.controllers import lmi
 from replicate.controllers.lmi_program import SOLVERS
-from replicate.partition import PARTITIONS
+from replicate.fault_partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
 
 __all__ = ["DesignSpec", "parse_params", "KEYS", "DEG", "OPTIONS_OF"]
 
