@@ -282,6 +282,12 @@ def test_report_verdicts_follow_the_numbers(tmp_path):
     # a difference carries its explanation and the register link of its topic
     assert "implementable controller" in rows["G-VI-A-quasi_lpv"]
     assert "A-QLPV-6" in rows["G-VI-A-quasi_lpv"]
+    # a match carries its derivation too (game theory: gamma is a design input), and a
+    # match without an explanation row carries none
+    assert "| match |" in rows["G-VI-A-game_theory"]
+    assert "gamma is an input" in rows["G-VI-A-game_theory"] and "A-GT-1" in rows[
+        "G-VI-A-game_theory"]
+    assert "A-" not in rows["T1-m_kg-1"].split("| match |")[1]
     # the synthetic game-theory run lags: it settles later (claim C-VIA-1 supported)
     assert "| supported |" in rows["C-VIA-1"]
     assert "| supported |" in rows["C-VIB-4"]

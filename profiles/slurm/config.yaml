@@ -60,6 +60,7 @@ set-resources:
   markov_general_gains: {runtime: 30, mem_mb: 4000}
   markov_general_check: {runtime: 60, mem_mb: 8000}
   game_theory_general_gains: {runtime: 10, mem_mb: 1000}
+  quasi_lpv_general_gains: {runtime: 30, mem_mb: 4000}
   simulate_fault: {runtime: 10, mem_mb: 1500}
   general_faults_report: {runtime: 10, mem_mb: 2000}
   general_faults_figure: {runtime: 5, mem_mb: 1500}

@@ -343,16 +343,15 @@ def _numbers_section(rows, links: _Links) -> list[str]:
     for r in rows:
         e = links.explanation_for(r.ref.id)
         note = r.note
-        if r.verdict == "differs":
-            if e is not None:
-                ids = split_ids(e["assumption_ids"])
-                links.cited += ids
-                note = "; ".join(x for x in (note, e["explanation"],
-                                             " ".join(links.link(a) for a in ids)) if x)
-            else:
-                unexplained.append(r.ref.id)
-                note = "; ".join(x for x in (note, "**unexplained**: add a row to "
-                                             "data/reference/explanations.csv") if x)
+        if e is not None:  # a difference's explanation; a match carries its derivation too
+            ids = split_ids(e["assumption_ids"])
+            links.cited += ids
+            note = "; ".join(x for x in (note, e["explanation"],
+                                         " ".join(links.link(a) for a in ids)) if x)
+        elif r.verdict == "differs":
+            unexplained.append(r.ref.id)
+            note = "; ".join(x for x in (note, "**unexplained**: add a row to "
+                                         "data/reference/explanations.csv") if x)
         table.append((r.ref.id, r.ref.quantity, r.ref.source, _fmt(r.ref.paper),
                       _fmt(r.reproduced) + (f" [{r.label}]" if r.label else ""),
                       _fmt(r.rel_diff, 3), r.verdict, note))

@@ -322,6 +322,7 @@ def _almost_solved(info: dict, tol_feas, tol_dual, tol_gap_abs, tol_gap_rel) -> 
                 and (gap_abs <= tol_gap_abs or gap_rel <= tol_gap_rel))
 
 
+# long: one homogeneous self-dual iteration loop; its stopping tests share the iterate's state
 def solve(problem, *, tol_gap_abs: float = 1e-7, tol_gap_rel: float = 1e-6,
           tol_feas: float = 1e-7, tol_infeas: float = 1e-8, max_iter: int = 100,
           reduced_tol_feas: float = 1e-4, reduced_tol_gap_abs: float = 5e-5,
@@ -382,9 +383,16 @@ def solve(problem, *, tol_gap_abs: float = 1e-7, tol_gap_rel: float = 1e-6,
             info, tol_feas, reduced_tol_feas, reduced_tol_gap_abs, reduced_tol_gap_rel):
         hist.append({"iteration": it, "stalled": status})
         status = "optimal_inaccurate"
+    return _result(pt, status, it, info, time.perf_counter() - t0, hist)
+
+
+def _result(pt, status: str, iterations: int, info: dict, seconds: float,
+            hist: list) -> IPMResult:
+    """The :class:`IPMResult` of the last point (normalised by tau unless it is an
+    infeasibility certificate)."""
     scale = 1.0 if status in ("primal_infeasible", "dual_infeasible") else 1.0 / pt.tau
     return IPMResult(x=pt.x * scale, z=[b * scale for b in pt.z], status=status,
-                     iterations=it, pcost=info.get("pcost", np.nan),
+                     iterations=iterations, pcost=info.get("pcost", np.nan),
                      dcost=info.get("dcost", np.nan), gap=info.get("gap", np.nan),
                      pres=info.get("pres", np.nan), dres=info.get("dres", np.nan),
-                     solve_time_s=time.perf_counter() - t0, history=hist)
+                     solve_time_s=seconds, history=hist)
