@@ -374,17 +374,19 @@ class MarkovController:
         Area boundary of :func:`operation_point`.
     """
 
+    PHASES: tuple[str, ...] = PHASES
+    """The design's phases, in mode order (a model with more phases subclasses this)."""
+
     def __init__(self, F, K, phase: str, boundary_deg: float) -> None:
-        if phase not in PHASES:
-            raise ValueError(f"phase = {phase!r}: expected one of {', '.join(PHASES)}")
+        if phase not in self.PHASES:
+            raise ValueError(f"phase = {phase!r}: expected one of {', '.join(self.PHASES)}")
         F = np.asarray(F, dtype=float)
         K = np.asarray(K, dtype=float)
-        if F.shape != (N_MODES, N_JOINTS, N_STATE) or K.shape != F.shape:
-            raise ValueError(
-                f"Markov gains: F {F.shape} and K {K.shape} must be ({N_MODES}, 3, 6)"
-            )
+        shape = (len(self.PHASES) * N_POINTS, N_JOINTS, N_STATE)
+        if F.shape != shape or K.shape != F.shape:
+            raise ValueError(f"Markov gains: F {F.shape} and K {K.shape} must be {shape}")
         self.phase = phase
-        self.offset = PHASES.index(phase) * N_POINTS
+        self.offset = self.PHASES.index(phase) * N_POINTS
         self._total = F - K  # tau = u - K x = (F - K) x
         self._boundary = math.radians(boundary_deg)
         self._mode = float("nan")
@@ -397,7 +399,7 @@ class MarkovController:
         return self._total[mode - 1] @ error_state(q, dq, ref.qd, ref.dqd)
 
     def info(self) -> dict[str, float]:
-        """``{"mode": 1..24}`` of the last call (NaN before the first)."""
+        """``{"mode": 1..n_modes}`` of the last call (NaN before the first)."""
         return {"mode": self._mode}
 
 

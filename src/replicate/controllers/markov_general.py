@@ -26,7 +26,6 @@ Examples
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -38,7 +37,6 @@ from replicate.controllers.mjls import MJLS
 from replicate.controllers.mjls import synthesize as mjls_synthesize
 from replicate.fault_partition import GENERAL_PARTITIONS
 from replicate.fault_vocabulary import GENERAL_N_MODES, GENERAL_PHASES, NEW_FAULT_PHASES
-from replicate.state import error_state
 from replicate.vocabulary import OPERATION_POINTS
 
 __all__ = ["general_params", "build_general_model", "synthesize_general",
@@ -122,36 +120,14 @@ def synthesize_general(cfg: dict, P, arm: model.ArmParameters, *, transition_sou
                            design=(mm, res))
 
 
-class GeneralMarkovController:
+class GeneralMarkovController(markov.MarkovController):
     """Sampled controller ``tau = (F_mode - K_mode) x`` of one phase of the 56-mode design.
 
     As :class:`replicate.controllers.markov.MarkovController`, with the mode ``8 * (index of
     phase in GENERAL_PHASES) + point``.
     """
 
-    def __init__(self, F, K, phase: str, boundary_deg: float) -> None:
-        if phase not in GENERAL_PHASES:
-            raise ValueError(f"phase = {phase!r}: expected one of {', '.join(GENERAL_PHASES)}")
-        F, K = np.asarray(F, dtype=float), np.asarray(K, dtype=float)
-        shape = (GENERAL_N_MODES, markov.N_JOINTS, markov.N_STATE)
-        if F.shape != shape or K.shape != shape:
-            raise ValueError(f"general Markov gains: F {F.shape} and K {K.shape} must be {shape}")
-        self.phase = phase
-        self.offset = GENERAL_PHASES.index(phase) * N_POINTS
-        self._total = F - K
-        self._boundary = math.radians(boundary_deg)
-        self._mode = float("nan")
-
-    def __call__(self, t, q, dq, ref) -> np.ndarray:
-        b = self._boundary
-        point = 1 + (q[0] >= b) + 2 * (q[1] >= b) + 4 * (q[2] >= b)
-        mode = self.offset + int(point)
-        self._mode = float(mode)
-        return self._total[mode - 1] @ error_state(q, dq, ref.qd, ref.dqd)
-
-    def info(self) -> dict[str, float]:
-        """``{"mode": 1..56}`` of the last call (NaN before the first)."""
-        return {"mode": self._mode}
+    PHASES = GENERAL_PHASES
 
 
 def general_controller_from_gains(path, phase: str, arm=None) -> GeneralMarkovController:
