@@ -16,7 +16,7 @@ import argparse
 import json
 from pathlib import Path
 
-__all__ = ["parser", "json_arg", "read_arm", "existing_file"]
+__all__ = ["parser", "json_arg", "read_arm", "existing_file", "key_files"]
 
 
 def parser(command: str, doc: str | None) -> argparse.ArgumentParser:
@@ -41,6 +41,24 @@ def existing_file(path: str, what: str) -> Path:
     if not p.is_file():
         raise FileNotFoundError(f"{what} {str(p)!r} not found")
     return p
+
+
+def key_files(items, what: str, key: str = "NAME", *, check: bool = True) -> dict[str, str]:
+    """``KEY=FILE`` arguments as ``{key: file}``, in order.
+
+    ``ValueError`` naming ``what`` for an item without ``=`` or without a key;
+    ``FileNotFoundError`` naming the key for a file that does not exist (when ``check``).
+
+    >>> key_files(["AAA=a.parquet"], "--gains", "PHASE", check=False)
+    {'AAA': 'a.parquet'}
+    """
+    out = {}
+    for item in items or []:
+        name, sep, path = item.partition("=")
+        if not sep or not name:
+            raise ValueError(f"{what} {item!r}: expected {key}=FILE")
+        out[name] = str(existing_file(path, f"{what} {name}")) if check else path
+    return out
 
 
 def read_arm(path: str):

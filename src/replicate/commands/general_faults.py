@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from replicate.commands.common import json_arg, parser, read_arm
+from replicate.commands.common import json_arg, key_files, parser, read_arm
 
 __all__ = ["synth_markov_general", "markov_general_check", "synth_game_theory_general",
            "synth_quasi_lpv_general", "simulate_fault", "general_faults_report",
@@ -148,15 +148,7 @@ def synth_quasi_lpv_general(argv: list[str]) -> int:
 
 
 def _gains_args(items: list[str]) -> dict[str, str]:
-    from replicate.commands.common import existing_file
-
-    out = {}
-    for item in items:
-        key, sep, path = item.partition("=")
-        if not sep:
-            raise ValueError(f"--gains {item!r}: expected PHASE=FILE")
-        out[key] = str(existing_file(path, f"gains file (phase {key})"))
-    return out
+    return key_files(items, "--gains", "PHASE")
 
 
 def simulate_fault(argv: list[str]) -> int:
@@ -216,8 +208,7 @@ def general_faults_report(argv: list[str]) -> int:
     args = ap.parse_args(argv)
     cfg = json_arg(args.params, "--params")
     runs = {}
-    for item in args.runs:
-        key, _, path = item.partition("=")
+    for key, path in key_files(args.runs, "--runs", "JOINT/SCENARIO/CONTROLLER").items():
         j, s, c = key.split("/")
         runs[(int(j), s, c)] = read_trajectory(path)
     qlpv = {p: read_gains(f)[1] for p, f in _gains_args(args.qlpv).items()}
@@ -256,10 +247,8 @@ def general_faults_figure(argv: list[str]) -> int:
     ap.add_argument("--png", required=True)
     args = ap.parse_args(argv)
     style = json_arg(args.style, "--style")
-    runs = {}
-    for item in args.runs:
-        label, _, path = item.partition("=")
-        runs[label] = read_trajectory(path)[0]
+    runs = {label: read_trajectory(path)[0]
+            for label, path in key_files(args.runs, "--runs", "LABEL").items()}
     save_figure(plot_fault_positions(runs, args.joint, style), args.pdf, args.png,
                 style["dpi"])
     print(f"wrote {args.pdf}, {args.png}")

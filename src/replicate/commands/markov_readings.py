@@ -12,20 +12,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from replicate.commands.common import existing_file, json_arg, parser, read_arm
+from replicate.commands.common import existing_file, json_arg, key_files, parser, read_arm
 
 __all__ = ["markov_reading_lmi", "simulate_markov_reading", "markov_readings_table"]
 
 
 def _pairs(items: list[str], what: str) -> dict[str, str]:
     """``NAME=FILE`` arguments as ``{name: file}`` (every file must exist)."""
-    out = {}
-    for item in items:
-        key, sep, path = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"{what} {item!r}: expected NAME=FILE")
-        out[key] = str(existing_file(path, f"{what} {key}"))
-    return out
+    return key_files(items, what)
 
 
 def _paper_gamma(reference: list[str]) -> float:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from replicate.commands.common import existing_file, parser, read_arm
+from replicate.commands.common import existing_file, key_files, parser, read_arm
 
 __all__ = ["quasi_lpv_envelope"]
 
@@ -10,13 +10,7 @@ __all__ = ["quasi_lpv_envelope"]
 def _read_gains(items: list[str], what: str) -> dict:
     from replicate.io import read_gains
 
-    out = {}
-    for item in items:
-        key, sep, path = item.partition("=")
-        if not sep:
-            raise ValueError(f"{what} {item!r}: expected PHASE=FILE")
-        out[key] = read_gains(existing_file(path, f"gains file ({what} {key})"))
-    return out
+    return {k: read_gains(f) for k, f in key_files(items, what, "PHASE").items()}
 
 
 def quasi_lpv_envelope(argv: list[str]) -> int:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from replicate.commands.common import existing_file, json_arg, parser, read_arm
+from replicate.commands.common import existing_file, json_arg, key_files, parser, read_arm
 
 __all__ = ["plants", "shard", "gather", "plot", "report"]
 
@@ -28,13 +28,7 @@ def _read(path: str):
 
 
 def _pairs(items, what: str) -> dict[str, str]:
-    out = {}
-    for item in items or []:
-        key, sep, path = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"{what} {item!r}: expected NAME=FILE")
-        out[key] = path
-    return out
+    return key_files(items, what, check=False)  # outputs among them: not checked
 
 
 def plants(argv: list[str]) -> int:

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from replicate.commands.common import existing_file, json_arg, parser, read_arm
+from replicate.commands.common import json_arg, key_files, parser, read_arm
 from replicate.vocabulary import CONTROLLERS, EXPERIMENTS
 
 __all__ = ["simulate", "disturbance_ratio"]
@@ -33,12 +33,7 @@ def simulate(argv: list[str]) -> int:
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     cfg = json_arg(args.params, "--params")
-    gains = {}
-    for item in args.gains:
-        key, sep, path = item.partition("=")
-        if not sep:
-            raise ValueError(f"--gains {item!r}: expected PHASE=FILE")
-        gains[key] = str(existing_file(path, f"gains file (phase {key})"))
+    gains = key_files(args.gains, "--gains", "PHASE")
     frame, meta = run_experiment(args.experiment, args.controller, cfg, gains,
                                  read_arm(args.arm))
     io.write_trajectory(args.out, frame, metadata=meta)
