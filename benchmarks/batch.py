@@ -1,15 +1,15 @@
-"""Benchmark: the batched simulator (replicate.batch) vs the single-plant loop.
+"""Benchmark: the batched simulator (replicate.simulation.batch) vs the single-plant loop.
 
-The work: N plants (default 256, ``replicate.plant.sample_plants`` with the configured
+The work: N plants (default 256, ``replicate.arm.plant.sample_plants`` with the configured
 ``robustness`` section and the project seed) x all 9 runs of Sections VI-VII, each with the
 gains of the workflow (``results/gains``; synthesized into a temporary folder when missing).
 Measured in the same process run:
 
-1. **batched**, ``replicate.batch_runs.run_batch`` (numba engine, every robustness item of the
-   config on), one job per run on a pool of ``--workers`` processes (default 2, the cores of
-   the reference machine): the wall time of all 9 x N, and each run's time inside its job;
-2. **single-plant loop**, ``replicate.simulate.Simulation.run`` of ``--single`` plants (default
-   2) for every run, each plant's rigid-body parameters as the true plant (the single
+1. **batched**, ``replicate.studies.robustness.runs.run_batch`` (numba engine, every robustness
+   item of the config on), one job per run on a pool of ``--workers`` processes (default 2, the
+   cores of the reference machine): the wall time of all 9 x N, and each run's time inside its job;
+2. **single-plant loop**, ``replicate.simulation.simulate.Simulation.run`` of ``--single`` plants
+   (default 2) for every run, each plant's rigid-body parameters as the true plant (the single
    simulator has no Coulomb friction, sensors or actuator model, so it does *less* work);
 3. **numpy engine** of the batch for two runs, to show what numba buys;
 4. **check**: for every run, the batch of one nominal plant with exact I/O equals
@@ -50,16 +50,16 @@ _spec.loader.exec_module(simulator)  # machine(), update_results(), md_table()
 
 def gains_files(tmp: Path) -> tuple[dict[str, str], str]:
     """Every gains file of the 9 runs: the workflow's, or synthesized into ``tmp``."""
-    from replicate import vocabulary as V
+    from replicate.core import vocabulary as V
 
     have = {p: str(ROOT / p) for p in V.all_gains()}
     if all(Path(f).is_file() for f in have.values()):
         return have, "results/gains (the workflow's designs)"
-    from replicate import io
+    from replicate.arm.model import nominal_parameters
     from replicate.config import load_config
     from replicate.controllers import game_theory, markov, quasi_lpv
-    from replicate.model import nominal_parameters
-    from replicate.transition import read_transition
+    from replicate.core import io
+    from replicate.theory.transition import read_transition
 
     cfg, arm, out = load_config(ROOT), nominal_parameters(), {}
     for ph in V.PHASES:
@@ -77,15 +77,15 @@ def gains_files(tmp: Path) -> tuple[dict[str, str], str]:
 
 
 def _run_gains(files, e, c):
-    from replicate.vocabulary import run_gains
+    from replicate.core.vocabulary import run_gains
 
     return {k: files[v] for k, v in run_gains(e, c).items()}
 
 
 def _context(n: int):
+    from replicate.arm.model import nominal_parameters
+    from replicate.arm.plant import sample_plants
     from replicate.config import load_config
-    from replicate.model import nominal_parameters
-    from replicate.plant import sample_plants
 
     cfg, arm = load_config(ROOT), nominal_parameters()
     return cfg, arm, sample_plants(cfg["robustness"], arm, n=n, seed=cfg["seed"])
@@ -94,7 +94,7 @@ def _context(n: int):
 def _batched_job(args):
     """One run on every plant, in a worker process: (run, (wall s, CPU s), diverged)."""
     (e, c), files, n, engine = args
-    from replicate.batch_runs import run_batch
+    from replicate.studies.robustness.runs import run_batch
 
     cfg, arm, table = _context(n)
     t0, c0 = time.perf_counter(), time.process_time()
@@ -111,7 +111,7 @@ def warm_up(files) -> float:
 
 
 def batched(files, n: int, workers: int) -> tuple[float, dict]:
-    from replicate.vocabulary import RUNS
+    from replicate.core.vocabulary import RUNS
 
     jobs = sorted(RUNS, key=lambda r: r[0] == "markov_fault")  # the shortest last
     t0 = time.perf_counter()
@@ -127,9 +127,9 @@ def batched(files, n: int, workers: int) -> tuple[float, dict]:
 
 def single_loop(files, k: int) -> dict:
     """(wall s, CPU s) per plant of ``Simulation.run`` for each run (mean over ``k``)."""
-    from replicate import experiments
-    from replicate.plant import PlantBatch, coulomb_smoothing
-    from replicate.vocabulary import RUNS
+    from replicate.arm.plant import PlantBatch, coulomb_smoothing
+    from replicate.core.vocabulary import RUNS
+    from replicate.paper import experiments
 
     cfg, arm, table = _context(k)
     plants = PlantBatch.from_table(table, coulomb_smoothing(cfg["robustness"]), arm)
@@ -149,13 +149,13 @@ def single_loop(files, k: int) -> dict:
 
 def equality_check(files) -> float:
     """Largest |batch(N = 1, nominal, exact I/O) - Simulation.run| over every run."""
-    from replicate import experiments
-    from replicate.batch import Divergence, simulate_batch
-    from replicate.batch_runs import run_laws
-    from replicate.hardware import Hardware
-    from replicate.io import TRAJECTORY_COLUMNS
-    from replicate.plant import PlantBatch
-    from replicate.vocabulary import RUNS
+    from replicate.arm.plant import PlantBatch
+    from replicate.core.io import TRAJECTORY_COLUMNS
+    from replicate.core.vocabulary import RUNS
+    from replicate.paper import experiments
+    from replicate.simulation.batch import Divergence, simulate_batch
+    from replicate.simulation.hardware import Hardware
+    from replicate.studies.robustness.runs import run_laws
 
     cfg, arm, _ = _context(1)
     worst = 0.0
@@ -183,7 +183,7 @@ def numpy_engine(files, n: int) -> dict:
 
 
 def report(n, workers, k, wall, per_run, single, numpy_t, worst, warm, source, load) -> str:
-    from replicate.vocabulary import RUNS
+    from replicate.core.vocabulary import RUNS
 
     rows, tot = [], np.zeros(4)
     for r in RUNS:

@@ -1,10 +1,11 @@
 """Cost of the L2-gain check per design (issue 12), and of the study in the default run.
 
-For each row of the L2-gain table (``replicate.vocabulary.l2gain_designs``) whose gains file
+For each row of the L2-gain table (``replicate.core.vocabulary.l2gain_designs``) whose gains file
 exists (run the workflow first, or pass ``--gains-root`` to a folder holding
 ``results/gains``), the check is run in-process exactly as its rule runs it
-(``replicate.l2gain_study.measure_design`` / ``replicate.l2gain_markov.measure_mjls`` with
-the configuration's ``l2gain`` section), and timed: wall and CPU seconds, forward runs of the
+(``replicate.studies.l2gain.study.measure_design`` /
+``replicate.studies.l2gain.markov.measure_mjls`` with the configuration's ``l2gain`` section),
+and timed: wall and CPU seconds, forward runs of the
 simulator, linearizations, the empirical and certified gamma. Python start-up and imports
 (about 0.6 s per job in the workflow) are not included; ``--horizons`` repeats the game-theory
 AAA check at other horizons to show the cost/accuracy trade-off of the budget.
@@ -29,11 +30,11 @@ from simulator import machine, md_table, update_results  # noqa: E402
 
 
 def run(gains_root: Path, horizons: list[float]) -> str:
-    from replicate import vocabulary as V
+    from replicate.arm.model import load_parameters
     from replicate.config import load_config
-    from replicate.l2gain_markov import measure_mjls
-    from replicate.l2gain_study import check_params, load_design, measure_design
-    from replicate.model import load_parameters
+    from replicate.core import vocabulary as V
+    from replicate.studies.l2gain.markov import measure_mjls
+    from replicate.studies.l2gain.study import check_params, load_design, measure_design
 
     cfg = load_config(ROOT)
     arm = load_parameters(ROOT / cfg["model"]["parameters"])
@@ -73,8 +74,8 @@ def run(gains_root: Path, horizons: list[float]) -> str:
 
 def horizon_table(cfg, arm, p, gains_root: Path, horizons) -> str:
     """The game-theory AAA check at several horizons: cost and the estimate."""
-    from replicate import vocabulary as V
-    from replicate.l2gain_study import load_design, measure_design
+    from replicate.core import vocabulary as V
+    from replicate.studies.l2gain.study import load_design, measure_design
 
     path = gains_root / V.gains_path("game_theory", "AAA")
     rows = []

@@ -21,11 +21,11 @@ import time
 import warnings
 from pathlib import Path
 
+from replicate.arm.model import nominal_parameters
 from replicate.config import load_config
 from replicate.controllers import markov as mk
-from replicate.controllers import mjls, mjls_lmi
-from replicate.model import nominal_parameters
-from replicate.transition import read_transition
+from replicate.theory import mjls, mjls_lmi
+from replicate.theory.transition import read_transition
 
 ROOT = Path(__file__).resolve().parents[1]
 

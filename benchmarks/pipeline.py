@@ -10,9 +10,9 @@ docs/, profiles/, src/, README.md; the jobs import the copy's ``src/``), with
   (only rule ``figure`` for Fig. 10 runs);
 * **each synthesis**: the rule's own shell command (printed by ``snakemake -n -p``) run
   again and timed; the solver time stored in the gains file's metadata
-  (``replicate.io.read_gains(path)[1]["synthesis"]``) gives the share of time inside the
+  (``replicate.core.io.read_gains(path)[1]["synthesis"]``) gives the share of time inside the
   solver (the rest is Python start-up, imports, model set-up and writing);
-* **each simulated experiment**: ``replicate.experiments.run_experiment`` in-process
+* **each simulated experiment**: ``replicate.paper.experiments.run_experiment`` in-process
   (after one warm-up run), per experiment and controller.
 
 Side by side (ratios) it adds the solver comparisons of the other benchmark scripts when
@@ -106,7 +106,7 @@ def synthesis_commands(repo: Path) -> dict[str, str]:
 
 
 def time_syntheses(repo: Path) -> list[dict]:
-    from replicate import io
+    from replicate.core import io
 
     rows = []
     for gains, cmd in sorted(synthesis_commands(repo).items()):
@@ -126,9 +126,10 @@ def time_syntheses(repo: Path) -> list[dict]:
 
 
 def time_experiments(repo: Path) -> list[dict]:
-    from replicate import experiments, vocabulary
+    from replicate.arm.model import nominal_parameters
     from replicate.config import load_config
-    from replicate.model import nominal_parameters
+    from replicate.core import vocabulary
+    from replicate.paper import experiments
 
     cfg = load_config(repo)
     arm = nominal_parameters()
@@ -259,7 +260,7 @@ def report(res: dict, other: dict | None) -> str:
     for r in res["syntheses"]:
         L.append(f"| `{r['gains']}` | {r['solver']} | {r['status']} | {r['wall_s']:.2f} | "
                  f"{r['solve_s']:.3f} | {r['setup_s']:.3f} | {100 * r['share']:.0f} % |")
-    L += ["", "Simulated experiments (`replicate.experiments.run_experiment`, in-process, "
+    L += ["", "Simulated experiments (`replicate.paper.experiments.run_experiment`, in-process, "
               "after a warm-up run):", "",
           "| experiment | controller | simulated [s] | samples | wall [s] |",
           "|---|---|---|---|---|"]

@@ -14,10 +14,10 @@ the load average of the machine is printed with the tables (other jobs on the tw
 slow every route alike; the CPU seconds of the process, printed beside each wall time, are
 robust to that load: every route runs on one thread). Output: markdown tables on stdout.
 
-Routes (replicate.controllers.lmi_program.ProgramSolver):
+Routes (replicate.theory.lmi_program.ProgramSolver):
 
 * ``SCHUR_IPM`` -- the project's homogeneous self-dual interior-point method on the
-  structured Schur complement (replicate.controllers.hsd_ipm, congruence_lmi);
+  structured Schur complement (replicate.theory.hsd_ipm, congruence_lmi);
 * ``CLARABEL_DIRECT`` -- Clarabel on the conic problem assembled with scipy.sparse;
 * ``CLARABEL`` -- Clarabel through cvxpy (sparse Parameters, compiled once per step kind);
 * ``SCS`` -- SCS through cvxpy, warm-started across the X-N steps (``warm_start``);
@@ -45,13 +45,13 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from replicate.arm.model import nominal_parameters  # noqa: E402
 from replicate.config import load_config  # noqa: E402
-from replicate.controllers import lmi, lmi12_programs, xn_iteration  # noqa: E402
 from replicate.controllers import quasi_lpv as qlpv  # noqa: E402
-from replicate.controllers.base import SynthesisError  # noqa: E402
-from replicate.controllers.lmi_program import ProgramSolver  # noqa: E402
 from replicate.controllers.quasi_lpv_params import OPTIONS_OF  # noqa: E402
-from replicate.model import nominal_parameters  # noqa: E402
+from replicate.core.errors import SynthesisError  # noqa: E402
+from replicate.theory import lmi, lmi12_programs, xn_iteration  # noqa: E402
+from replicate.theory.lmi_program import ProgramSolver  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = load_config(ROOT)
@@ -235,8 +235,8 @@ def routes() -> None:
 
 # --------------------------------------------------------------------------- velocities
 def velocities() -> None:
-    from replicate import io
-    from replicate.vocabulary import RUNS, trajectory_path
+    from replicate.core import io
+    from replicate.core.vocabulary import RUNS, trajectory_path
 
     rows = []
     for exp, ctrl in RUNS:
@@ -277,7 +277,7 @@ def hinf_norm(A, B, C, rtol=1e-7) -> float:
 
 
 def frozen_norms(d, count: int, vertices: bool, seed: int) -> list[float]:
-    from replicate.partition import PARTITIONS, reduced_dynamics
+    from replicate.arm.partition import PARTITIONS, reduced_dynamics
 
     model, spec, res = d.model, d.spec, d.result
     part = PARTITIONS[spec.phase]

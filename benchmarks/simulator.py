@@ -8,7 +8,7 @@ reference solution computed with scipy's DOP853 at ``rtol = atol = 1e-12``; erro
 
 1. **Sampled-data loop** (what the workflow simulates): the torque is computed at the
    samples and held (zero-order hold) for ``Ts = 5 ms``; the disturbance acts in
-   continuous time. Project: ``replicate.simulate.Simulation`` (RK4, 5 substeps).
+   continuous time. Project: ``replicate.simulation.simulate.Simulation`` (RK4, 5 substeps).
    python-control: the plant as ``control.nlsys`` integrated by
    ``control.input_output_response`` over each sample interval with the held torque
    (solve_ivp RK45), ``rtol`` tuned until it meets the tolerance.
@@ -74,11 +74,11 @@ def md_table(header, rows) -> str:
 # --- the closed loop -----------------------------------------------------------------------
 def closed_loop(cfg: dict | None = None):
     """(controller, Simulation of VI-A) from the configuration."""
-    from replicate import experiments
+    from replicate.arm.model import nominal_parameters
+    from replicate.arm.partition import PARTITIONS
     from replicate.config import load_config
     from replicate.controllers import game_theory as gt
-    from replicate.model import nominal_parameters
-    from replicate.partition import PARTITIONS
+    from replicate.paper import experiments
 
     cfg = cfg or load_config(ROOT)
     arm = nominal_parameters()
@@ -90,7 +90,7 @@ def closed_loop(cfg: dict | None = None):
 
 
 def _law(ctrl, sim):
-    from replicate.simulate import ReferenceSample
+    from replicate.simulation.simulate import ReferenceSample
 
     traj = sim.phases[0].reference.trajectory
 
@@ -102,7 +102,7 @@ def _law(ctrl, sim):
 
 
 def _plant_rhs(sim):
-    from replicate import model
+    from replicate.arm import model
 
     dist = sim.disturbance
 

@@ -265,7 +265,7 @@ $defs:
           SCHUR_IPM:
             description: >
               Settings of the project's homogeneous self-dual interior-point method on the
-              structured Schur complement (replicate.controllers.hsd_ipm; A-QLPV-13). The
+              structured Schur complement (replicate.theory.hsd_ipm; A-QLPV-13). The
               residuals and gaps are defined as Clarabel's.
             type: object
             additionalProperties: false
@@ -484,7 +484,7 @@ properties:
   robustness:
     description: >
       The plant family and the sensor/actuator effects of the robustness study (issue 11;
-      A-ROB-1..12). Used only by the batched simulator (replicate.batch); the paper-figure
+      A-ROB-1..12). Used only by the batched simulator (replicate.simulation.batch); the paper-figure
       runs keep the plant of the plant section. Each item has its own switch.
     type: object
     additionalProperties: false
@@ -686,7 +686,7 @@ properties:
         default: 1.0
       study:
         description: >
-          The Monte Carlo study (replicate.robustness, A-ROB-14, -15): every run of Sections
+          The Monte Carlo study (replicate.studies.robustness.study, A-ROB-14, -15): every run of Sections
           VI-VII on `plants` sampled plants, sharded into jobs of `shard_size` plants (Snakemake
           scatter/gather); the main study uses the items above as configured, each item study
           the same plants with only its items on.
@@ -710,7 +710,7 @@ properties:
             minimum: 1
             default: 16
           seed:
-            description: Seed of the plant draws (replicate.plant.sample_plants, A-ROB-8).
+            description: Seed of the plant draws (replicate.arm.plant.sample_plants, A-ROB-8).
             type: integer
             minimum: 0
             default: 20040601

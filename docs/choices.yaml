@@ -8,7 +8,7 @@
 # keys: dotted configuration keys; '*' stands for every key at that level (the three phases,
 # say). Keys under compare.claim_params.<claim id> name a parameter of a claim of
 # data/reference/claims.csv. A variant sets every key of its choice to one alternative and
-# nothing else (replicate.sensitivity). labels: optional names of the alternatives in paths.
+# nothing else (replicate.studies.sensitivity.registry). labels: optional names of the alternatives in paths.
 
 choices:
   # --- quasi-LPV design (Section IV) --------------------------------------------------------

@@ -14,14 +14,14 @@ import copy
 
 import pytest
 
-from replicate import io
+from replicate.arm.model import nominal_parameters
 from replicate.config import load_config, merge
 from replicate.controllers import game_theory as gt
 from replicate.controllers import markov as mk
 from replicate.controllers import quasi_lpv as qlpv
-from replicate.model import nominal_parameters
-from replicate.transition import read_transition
-from replicate.vocabulary import PHASES, RUNS, gains_path, run_gains
+from replicate.core import io
+from replicate.core.vocabulary import PHASES, RUNS, gains_path, run_gains
+from replicate.theory.transition import read_transition
 from tests.conftest import ROOT
 
 __all__ = ["batch_gains", "gains_of", "short_config"]
@@ -54,7 +54,7 @@ def batch_gains(tmp_path_factory) -> dict[str, str]:
 
 
 def gains_of(files: dict[str, str], experiment: str, controller: str) -> dict[str, str]:
-    """The run's ``{phase or 'markov': file}`` (as :func:`replicate.vocabulary.run_gains`)."""
+    """The run's ``{phase or 'markov': file}`` (as :func:`replicate.core.vocabulary.run_gains`)."""
     return {k: files[v] for k, v in run_gains(experiment, controller).items()}
 
 

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from replicate.arm.model import nominal_parameters
 from replicate.config import load_config
-from replicate.model import nominal_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT.parent / "shared" / "paper" / "siqueira-terra-2004.md"

@@ -10,11 +10,11 @@ import pytest
 import yaml
 
 from replicate import config as config_module
-from replicate import errors
+from replicate.arm.model import perturbed_parameters
+from replicate.arm.plant import plant_parameters
 from replicate.config import ConfigError, check_config, load_config, merge
-from replicate.model import perturbed_parameters
-from replicate.plant import plant_parameters
-from replicate.transition import read_transition
+from replicate.core import errors
+from replicate.theory.transition import read_transition
 
 
 @pytest.fixture(scope="module")

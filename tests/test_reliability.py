@@ -18,13 +18,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from replicate import cli, io
+from replicate import cli
+from replicate.arm.model import nominal_parameters
+from replicate.arm.partition import PARTITIONS
+from replicate.arm.plant import plant_parameters
 from replicate.config import ConfigError, check_config, load_config
 from replicate.controllers import game_theory as gt
-from replicate.model import nominal_parameters
-from replicate.partition import PARTITIONS
-from replicate.plant import plant_parameters
-from replicate.vocabulary import PHASES
+from replicate.core import io
+from replicate.core.vocabulary import PHASES
 
 COMPARE_PARAMS = {"rel_tol": 0.1, "energy_method": "left", "claim_params": {}}
 
@@ -287,7 +288,7 @@ def test_markov_bad_params(config, root, tmp_path, capsys, extra, match):
 
 
 def test_markov_non_stochastic_transition_file(config, root, tmp_path, capsys):
-    from replicate.transition import read_transition
+    from replicate.theory.transition import read_transition
 
     P = read_transition(root / config["markov"]["transition"])
     P[4, 4] += 0.25

@@ -38,8 +38,8 @@ def test_function_level_imports_count_but_other_functions_do_not():
 
 
 def test_relative_and_package_imports_are_followed():
-    assert "replicate.controllers.lmi" in imported_modules("replicate.controllers.quasi_lpv")
-    assert _names(module_sources("replicate.io")) == {"__init__.py", "io.py"}
+    assert "replicate.theory.lmi" in imported_modules("replicate.controllers.quasi_lpv")
+    assert _names(module_sources("replicate.core.io")) == {"__init__.py", "io.py"}
 
 
 def test_unknown_names_raise():

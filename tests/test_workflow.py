@@ -27,9 +27,9 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from replicate import io
-from replicate import vocabulary as V
-from replicate.vocabulary import l2gain_outputs, robustness_outputs
+from replicate.core import io
+from replicate.core import vocabulary as V
+from replicate.core.vocabulary import l2gain_outputs, robustness_outputs
 from tests.workspace import copy_workflow, run_snakemake, workflow_env
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -88,7 +88,7 @@ def result_files(repo: Path) -> set[str]:
 
 
 def leftover_temp_files(repo: Path) -> list[str]:
-    """Temporary files of replicate.io.atomic_write (``.<name>.<random>.tmp``)."""
+    """Temporary files of replicate.core.io.atomic_write (``.<name>.<random>.tmp``)."""
     return sorted(str(p.relative_to(repo)) for d in ("results", "figures")
                   if (repo / d).is_dir() for p in (repo / d).rglob(".*.tmp"))
 
@@ -323,7 +323,7 @@ def test_controller_weight_reruns_its_synthesis_and_downstream_only(clean_run, t
 def _robustness(repo: Path) -> set[str]:
     """The Monte Carlo study's files downstream of the designs (its shards as configured)."""
     from replicate.config import load_config
-    from replicate.robustness import shard_count
+    from replicate.studies.robustness.study import shard_count
 
     return robustness_outputs(shard_count(load_config(repo)["robustness"]["study"]))
 
@@ -331,8 +331,8 @@ def _robustness(repo: Path) -> set[str]:
 def _markov_readings_outputs(repo: Path, names=None) -> set[str]:
     """Gains, LMI checks and runs of the Markov readings (A-MJ-12; all, or ``names``), and
     the readings table and section that gather them."""
-    from replicate import markov_readings as MR
     from replicate.config import load_config
+    from replicate.studies.markov_readings import readings as MR
 
     mk = load_config(repo)["markov"]
     names = MR.reading_names(mk) if names is None else names
@@ -372,8 +372,8 @@ def test_changed_table_one_data_reruns_everything_that_uses_the_model(done_copy)
     expected = {f for f in everything if not f.startswith("results/gains/game_theory/")}
     # Markov readings (A-MJ-12): every run uses the plant, but a reading whose design model
     # is another arm file keeps its gains and its LMI check
-    from replicate import markov_readings as MR
     from replicate.config import load_config
+    from replicate.studies.markov_readings import readings as MR
 
     cfg = load_config(done_copy)
     mk, arm = cfg["markov"], cfg["model"]["parameters"]

@@ -13,7 +13,7 @@ Examples
 >>> check_box("quasi_lpv.AAA.box_deg", [[-30, 30], [30, -30]])  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-replicate.errors.ConfigError: config key 'quasi_lpv.AAA.box_deg[1]' = [30, -30]: ...
+replicate.core.errors.ConfigError: config key 'quasi_lpv.AAA.box_deg[1]' = [30, -30]: ...
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from replicate.errors import ConfigError
-from replicate.transition import read_transition
-from replicate.vocabulary import OPERATION_POINTS, PARTITION_SIZES, PHASES
+from replicate.core.errors import ConfigError
+from replicate.core.vocabulary import OPERATION_POINTS, PARTITION_SIZES, PHASES
+from replicate.theory.transition import read_transition
 
 __all__ = [
     "ConfigError",
@@ -61,7 +61,7 @@ def load_config(root=None, overrides: dict | None = None) -> dict:
     from snakemake.utils import validate
 
     if root is None:
-        from replicate.model import data_dir
+        from replicate.arm.model import data_dir
 
         root = data_dir().parent
     root = Path(root)
@@ -74,6 +74,14 @@ def load_config(root=None, overrides: dict | None = None) -> dict:
 
 
 _VALIDATORS: dict = {}
+
+
+def default_markov_settings(cfg: dict) -> dict:
+    """The ``markov`` settings of the default reading (``markov.reading``, A-MJ-12): the
+    base settings with that reading's overrides (``cfg`` needs only its ``markov`` key)."""
+    from replicate.studies.markov_readings import readings
+
+    return readings.resolve(cfg["markov"], readings.default_reading(cfg["markov"]))
 
 
 def validate_config(cfg: dict, root) -> dict:
@@ -171,7 +179,7 @@ def _check_game_theory(cfg: dict) -> None:
 
 
 def _check_quasi_lpv(cfg: dict) -> None:
-    from replicate.fault_vocabulary import FAULT_PHASE_PARTITIONS, NEW_FAULT_PHASES
+    from replicate.arm.faults import FAULT_PHASE_PARTITIONS, NEW_FAULT_PHASES
 
     slices = [(f"quasi_lpv.{ph}", cfg["quasi_lpv"][ph]) for ph in PHASES]
     for ph in NEW_FAULT_PHASES:  # issue 15 (A-GF-7): rho must be a state of x_c (6)
@@ -211,8 +219,9 @@ def _check_markov(cfg: dict, root: Path) -> None:
 
 def _check_markov_readings(mk: dict, root: Path) -> None:
     """Each reading of the Markov design (A-MJ-12) resolves and names a valid arm file."""
-    from replicate import markov_readings, model
+    from replicate.arm import model
     from replicate.controllers.markov import check_params
+    from replicate.studies.markov_readings import readings as markov_readings
 
     try:
         markov_readings.check_readings(mk)
@@ -238,7 +247,7 @@ def check_config(cfg: dict, root: str | Path = ".") -> dict:
     root : path
         Folder that relative data paths are resolved against (the workflow root).
     """
-    from replicate import model
+    from replicate.arm import model
 
     root = Path(root)
     try:
@@ -265,10 +274,11 @@ def check_config(cfg: dict, root: str | Path = ".") -> dict:
 
 def _check_robustness(cfg: dict, root: Path) -> None:
     """The plant family and the Monte Carlo study (issue 11): every possible draw physical,
-    the item studies well formed (replicate.robustness.check_study, A-ROB-1, -14)."""
+    the item studies well formed (replicate.studies.robustness.study.check_study, A-ROB-1, -14)."""
     if "robustness" not in cfg:
         return
-    from replicate import model, robustness
+    from replicate.arm import model
+    from replicate.studies.robustness import study as robustness
 
     robustness.check_study(cfg["robustness"],
                            model.load_parameters(root / cfg["model"]["parameters"]))
@@ -290,7 +300,7 @@ def _check_l2gain(cfg: dict) -> None:
 
 def _check_reference(cfg: dict, root: Path) -> None:
     """The reference tables exist and have their columns (values are checked by compare)."""
-    from replicate.reference import check_reference_folder
+    from replicate.paper.reference import check_reference_folder
 
     ref = root / cfg["compare"]["reference_dir"]
     if not ref.is_dir():

@@ -9,15 +9,15 @@ workflow declares these files as each rule's ``code`` input, so editing a module
 exactly the jobs whose command imports it.
 
 Dynamic imports (``importlib.import_module(name)``) are not followed; the one place that
-uses them, the controller dispatch of :mod:`replicate.experiments`, names the controller's
-module in :data:`replicate.vocabulary.CONTROLLER_MODULES`, and the simulate rule adds that
+uses them, the controller dispatch of :mod:`replicate.paper.experiments`, names the controller's
+module in :data:`replicate.core.vocabulary.CONTROLLER_MODULES`, and the simulate rule adds that
 module for its ``controller`` wildcard.
 
 Standard library only: the Snakefile calls it at DAG-build time.
 
 Examples
 --------
->>> sorted(p.name for p in module_sources("replicate.trajectory"))
+>>> sorted(p.name for p in module_sources("replicate.arm.trajectory"))
 ['__init__.py', 'trajectory.py']
 >>> names = {p.name for p in command_sources("replicate.commands.outputs", "table1")}
 >>> "tables.py" in names, "figures.py" in names
@@ -75,7 +75,7 @@ def _imports(nodes, name: str, is_pkg: bool) -> set[str]:
                 if mod.split(".")[0] != PACKAGE:
                     continue
                 found.add(mod)
-                # "from replicate import io" imports the submodule replicate.io
+                # "from replicate import io" imports the submodule replicate.core.io
                 found |= {f"{mod}.{a.name}" for a in node.names
                           if _is_module(f"{mod}.{a.name}")}
     return {m for m in found if _is_module(m)}

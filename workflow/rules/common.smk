@@ -1,6 +1,6 @@
 # Helpers shared by the rules. Imported at DAG-build time: keep it light (no cvxpy,
 # matplotlib or pandas). The vocabulary (phases, experiments, controllers, runs, figures,
-# tables and their paths) comes from the package, replicate.vocabulary, and nowhere else.
+# tables and their paths) comes from the package, replicate.core.vocabulary, and nowhere else.
 import csv
 import json
 import os
@@ -10,12 +10,12 @@ import sys
 
 from snakemake.settings.types import DeploymentMethod
 
-from replicate import markov_readings as MR
-from replicate import sensitivity as S
-from replicate import vocabulary as V
+from replicate.studies.markov_readings import readings as MR
+from replicate.studies.sensitivity import registry as S
+from replicate.core import vocabulary as V
 from replicate.cli import command_function
 from replicate.config import check_config, validate_config
-from replicate.reference import REFERENCE_FILES
+from replicate.paper.reference import REFERENCE_FILES
 from replicate.sources import command_sources
 
 # Two jobs share two cores: keep BLAS single-threaded in every job (dense eigenvalue
@@ -181,7 +181,7 @@ def optional_sections():
     a study's results change."""
     import hashlib
 
-    from replicate.fault_vocabulary import GENERAL_SECTION  # issue 15 (general_faults.smk)
+    from replicate.studies.general_faults.names import GENERAL_SECTION  # issue 15 (general_faults.smk)
 
     paths = [p for p in (SENS_SECTION, GENERAL_SECTION) if os.path.isfile(p)]
     digest = hashlib.sha256(b"".join(open(p, "rb").read() for p in paths)).hexdigest()

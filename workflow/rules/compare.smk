@@ -1,4 +1,4 @@
-# The comparison report (replicate.report): every reference number of the paper against
+# The comparison report (replicate.paper.report): every reference number of the paper against
 # its reproduction, every claim against its metric, the errata and what is not
 # reproduced. `snakemake --cores 2 compare` builds it (with everything upstream).
 

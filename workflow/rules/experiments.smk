@@ -1,5 +1,5 @@
 # The experiments of Sections VI-VII: one simulation per run (experiment, controller) of
-# replicate.vocabulary.RUNS.
+# replicate.core.vocabulary.RUNS.
 
 
 rule simulate:

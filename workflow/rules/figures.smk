@@ -1,5 +1,5 @@
-# Figures 2-21 of Sections VI-VII (replicate.figures). One job per figure, reading only
-# parquet (replicate.vocabulary.FIGURES says which); its params hold the shared style and
+# Figures 2-21 of Sections VI-VII (replicate.paper.figures). One job per figure, reading only
+# parquet (replicate.core.vocabulary.FIGURES says which); its params hold the shared style and
 # that figure's own options, so changing config figures.figNN reruns only figure NN.
 # Fig. 1 (a photograph) is not reproducible.
 

@@ -2,7 +2,8 @@
 # run: `snakemake --cores 2 general_faults`. The 56-mode Markov model (AAA plus the unlocked
 # and locked sets of each faulty joint), its coupled-Riccati design and LMI check, and the
 # game-theory and quasi-LPV designs of the new phases (faults of joints 1 and 3).
-from replicate import fault_vocabulary as GF
+from replicate.arm import faults as F
+from replicate.studies.general_faults import names as GF
 
 GF_CFG = config["general_faults"]
 
@@ -64,7 +65,7 @@ rule game_theory_general_gains:
     log:
         "logs/general_faults/game_theory_gains/{phase}.log",
     wildcard_constraints:
-        phase=V.wildcard(GF.NEW_FAULT_PHASES),
+        phase=V.wildcard(F.NEW_FAULT_PHASES),
     conda:
         "../envs/replicate.yaml"
     shell:
@@ -85,7 +86,7 @@ rule quasi_lpv_general_gains:
     log:
         "logs/general_faults/quasi_lpv_gains/{phase}.log",
     wildcard_constraints:
-        phase=V.wildcard(GF.NEW_FAULT_PHASES),
+        phase=V.wildcard(F.NEW_FAULT_PHASES),
     conda:
         "../envs/replicate.yaml"
     shell:
@@ -110,7 +111,7 @@ rule simulate_fault:
     log:
         "logs/general_faults/simulate/{joint}_{scenario}/{controller}.log",
     wildcard_constraints:
-        joint=V.wildcard(str(j) for j in GF.FAULT_JOINTS),
+        joint=V.wildcard(str(j) for j in F.FAULT_JOINTS),
         scenario=V.wildcard(GF.GENERAL_SCENARIOS),
         controller=V.wildcard(V.CONTROLLERS),
     conda:
@@ -123,7 +124,7 @@ rule simulate_fault:
 
 
 GF_RUN_FILES = {f"{j}/{s}/{c}": GF.general_trajectory_path(j, s, c) for j, s, c in GF.GENERAL_RUNS}
-GF_QLPV_FILES = {p: GF.general_phase_gains_path(V.PHASE_GAINS[1], p) for p in GF.NEW_FAULT_PHASES
+GF_QLPV_FILES = {p: GF.general_phase_gains_path(V.PHASE_GAINS[1], p) for p in F.NEW_FAULT_PHASES
                  if (V.PHASE_GAINS[1], p) not in GF.NOT_DESIGNED}
 
 
@@ -171,7 +172,7 @@ rule general_faults_figure:
     log:
         "logs/general_faults/figure_joint{joint}.log",
     wildcard_constraints:
-        joint=V.wildcard(str(j) for j in GF.FAULT_JOINTS),
+        joint=V.wildcard(str(j) for j in F.FAULT_JOINTS),
     conda:
         "../envs/replicate.yaml"
     shell:

@@ -1,4 +1,4 @@
-# The L2-gain check (issue 12; replicate.l2gain_study): every design's empirical L2 gain,
+# The L2-gain check (issue 12; replicate.studies.l2gain.study): every design's empirical L2 gain,
 # measured on the simulated arm (and the Markov design's on its 24-mode MJLS), beside the
 # gamma it certifies. The estimation rules (l2gain_design, l2gain_mjls) take the gains file
 # and Table I as inputs and write one record each; l2gain_table gathers the records into

@@ -1,6 +1,6 @@
 # Markov-jump H-infinity design of Section VII: 24-mode model, coupled Riccati synthesis
 # with gamma bisection, gains for the VII-C simulation. The design has named readings
-# (config markov.readings, replicate.markov_readings, A-MJ-12): the default one is the
+# (config markov.readings, replicate.studies.markov_readings.readings, A-MJ-12): the default one is the
 # workflow's design (results/gains/markov/uarm2.parquet); every reading gets an LMI check,
 # the others their own gains and VII-C run, and the readings table compares them all.
 MK = config["markov"]

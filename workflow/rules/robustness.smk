@@ -1,4 +1,4 @@
-# The Monte Carlo study of the robustness claims (issue 11; replicate.robustness*): every run
+# The Monte Carlo study of the robustness claims (issue 11; replicate.studies.robustness.study*): every run
 # of Sections VI-VII on plants sampled with a fixed seed (config robustness.study), for the
 # main study and each item study. robustness_plants samples the plants; the plants are
 # scattered into shards of robustness.study.shard_size plants (Snakemake's scattergather),
@@ -6,7 +6,7 @@
 # and number on each plant; robustness_gather stacks the shards; robustness_plot and
 # robustness_report draw and describe the distributions. The default run makes a modest
 # study; a cluster study of 1e4-1e5 plants: README, profiles/slurm.
-from replicate import robustness as R
+from replicate.studies.robustness import study as R
 
 ROB = config["robustness"]
 ROB_STUDY = {k: v for k, v in ROB.items() if k != "summary"}  # what the simulations read

@@ -1,4 +1,4 @@
-# Tables I-IV (replicate.tables) -> results/tables/tableN.csv + .md.
+# Tables I-IV (replicate.paper.tables) -> results/tables/tableN.csv + .md.
 # Reference values come from data/reference (config compare.reference_dir); the reference
 # tables a rule reads are its inputs, so editing one reruns that table.
 

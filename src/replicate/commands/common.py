@@ -63,6 +63,6 @@ def key_files(items, what: str, key: str = "NAME", *, check: bool = True) -> dic
 
 def read_arm(path: str):
     """Table I from the file the rule passes as ``--arm`` (config ``model.parameters``)."""
-    from replicate.model import load_parameters
+    from replicate.arm.model import load_parameters
 
     return load_parameters(existing_file(path, "arm parameter file (--arm)"))

@@ -22,10 +22,11 @@ def synth_markov_general(argv: list[str]) -> int:
     ``--params`` is ``{"markov": config['markov'], "general_faults": {"markov":
     config['general_faults']['markov']}}``.
     """
+    from replicate.arm.faults import GENERAL_N_MODES
+    from replicate.config import default_markov_settings
     from replicate.controllers import markov_general as mg
-    from replicate.fault_vocabulary import GENERAL_N_MODES
-    from replicate.io import write_gains
-    from replicate.transition import read_transition
+    from replicate.core.io import write_gains
+    from replicate.theory.transition import read_transition
 
     ap = parser("synth-markov-general", synth_markov_general.__doc__)
     ap.add_argument("--params", required=True, help="JSON: markov and general_faults.markov")
@@ -33,7 +34,8 @@ def synth_markov_general(argv: list[str]) -> int:
     ap.add_argument("--arm", required=True, help="arm of the design model")
     ap.add_argument("--out", required=True, type=Path, help="output gains parquet")
     args = ap.parse_args(argv)
-    cfg = mg.general_params(json_arg(args.params, "--params"))
+    params = json_arg(args.params, "--params")
+    cfg = mg.general_params(default_markov_settings(params), params["general_faults"]["markov"])
     P = read_transition(args.transition, GENERAL_N_MODES, key="general_faults.markov.transition")
     res = mg.synthesize_general(cfg, P, read_arm(args.arm),
                                 transition_source=str(args.transition), arm_source=str(args.arm))
@@ -52,10 +54,10 @@ def markov_general_check(argv: list[str]) -> int:
 
     ``--params`` is ``{"lmi_lumped": bool}`` plus the bisection settings of ``markov``.
     """
+    from replicate.arm.faults import FAULT_JOINTS
     from replicate.controllers import markov_general as mg
-    from replicate.fault_vocabulary import FAULT_JOINTS
-    from replicate.io import read_gains, write_json
-    from replicate.markov_account import mjls_from_gains
+    from replicate.core.io import read_gains, write_json
+    from replicate.studies.markov_readings.account import mjls_from_gains
 
     ap = parser("markov-general-check", markov_general_check.__doc__)
     ap.add_argument("--gains", required=True, help="the 56-mode gains")
@@ -88,10 +90,10 @@ def synth_game_theory_general(argv: list[str]) -> int:
 
     ``--params`` is ``config['general_faults']['game_theory'][phase]``.
     """
+    from replicate.arm.fault_partition import GENERAL_PARTITIONS
+    from replicate.arm.faults import NEW_FAULT_PHASES
     from replicate.controllers import game_theory
-    from replicate.fault_partition import GENERAL_PARTITIONS
-    from replicate.fault_vocabulary import NEW_FAULT_PHASES
-    from replicate.io import write_gains
+    from replicate.core.io import write_gains
 
     ap = parser("synth-game-theory-general", synth_game_theory_general.__doc__)
     ap.add_argument("--phase", required=True, choices=list(NEW_FAULT_PHASES))
@@ -125,9 +127,9 @@ def synth_quasi_lpv_general(argv: list[str]) -> int:
     """
     import sys
 
+    from replicate.arm.faults import NEW_FAULT_PHASES
     from replicate.controllers import quasi_lpv
-    from replicate.fault_vocabulary import NEW_FAULT_PHASES
-    from replicate.io import write_gains
+    from replicate.core.io import write_gains
 
     ap = parser("synth-quasi-lpv-general", synth_quasi_lpv_general.__doc__)
     ap.add_argument("--phase", required=True, choices=list(NEW_FAULT_PHASES))
@@ -158,10 +160,11 @@ def simulate_fault(argv: list[str]) -> int:
     ``--params``: ``experiments`` (the scenario's base experiment), ``simulation``,
     ``plant``, ``brakes`` and ``divergence`` (``general_faults.divergence``).
     """
-    from replicate import io
-    from replicate.fault_experiments import run_fault
-    from replicate.fault_vocabulary import FAULT_JOINTS, GENERAL_SCENARIOS
-    from replicate.vocabulary import CONTROLLERS
+    from replicate.arm.faults import FAULT_JOINTS
+    from replicate.core import io
+    from replicate.core.vocabulary import CONTROLLERS
+    from replicate.studies.general_faults.experiments import run_fault
+    from replicate.studies.general_faults.names import GENERAL_SCENARIOS
 
     ap = parser("simulate-fault", simulate_fault.__doc__)
     ap.add_argument("--joint", required=True, type=int, choices=list(FAULT_JOINTS))
@@ -192,9 +195,10 @@ def general_faults_report(argv: list[str]) -> int:
     """
     import json
 
-    from replicate import fault_report as FR
-    from replicate.fault_vocabulary import FAULT_JOINTS, general_figure
-    from replicate.io import atomic_write, read_gains, read_trajectory
+    from replicate.arm.faults import FAULT_JOINTS
+    from replicate.core.io import atomic_write, read_gains, read_trajectory
+    from replicate.studies.general_faults import report as FR
+    from replicate.studies.general_faults.names import general_figure
 
     ap = parser("general-faults-report", general_faults_report.__doc__)
     ap.add_argument("--runs", nargs="+", required=True, metavar="J/S/C=FILE")
@@ -235,9 +239,9 @@ def general_faults_report(argv: list[str]) -> int:
 def general_faults_figure(argv: list[str]) -> int:
     """``general-faults-figure --joint J --runs LABEL=FILE ... --style JSON --pdf --png``:
     the joint positions of every run of one fault, overlaid."""
-    from replicate.fault_plot import plot_fault_positions
-    from replicate.figures import save_figure
-    from replicate.io import read_trajectory
+    from replicate.core.io import read_trajectory
+    from replicate.paper.figures import save_figure
+    from replicate.studies.general_faults.plot import plot_fault_positions
 
     ap = parser("general-faults-figure", general_faults_figure.__doc__)
     ap.add_argument("--joint", required=True, type=int)

@@ -4,13 +4,13 @@
 from __future__ import annotations
 
 from replicate.commands.common import existing_file, json_arg, parser, read_arm
-from replicate.vocabulary import CONTROLLERS
+from replicate.core.vocabulary import CONTROLLERS
 
 __all__ = ["l2gain_design", "l2gain_mjls", "l2gain_table", "l2gain_figure"]
 
 
 def _write(record: dict, worst, json_path: str, worst_path: str) -> None:
-    from replicate import io
+    from replicate.core import io
 
     with io.atomic_write(worst_path) as tmp:
         worst.to_parquet(tmp, index=False)
@@ -32,7 +32,7 @@ def l2gain_design(argv: list[str]) -> int:
     ``--params`` holds ``l2gain`` (its ``estimator`` and ``arm`` sections), ``experiments``
     (the design's experiment), ``simulation``, ``plant``, ``brakes`` and ``seed``.
     """
-    from replicate.l2gain_study import check_params, load_design, measure_design
+    from replicate.studies.l2gain.study import check_params, load_design, measure_design
 
     ap = parser("l2gain-design", l2gain_design.__doc__)
     ap.add_argument("--controller", required=True, choices=list(CONTROLLERS))
@@ -62,8 +62,8 @@ def l2gain_mjls(argv: list[str]) -> int:
     """``l2gain-mjls --gains FILE --params JSON --json OUT --worst OUT``: the Markovian
     design on its 24-mode MJLS (``--params``: ``l2gain`` with ``estimator`` and ``mjls``,
     and ``seed``)."""
-    from replicate.l2gain_markov import measure_mjls
-    from replicate.l2gain_study import check_params
+    from replicate.studies.l2gain.markov import measure_mjls
+    from replicate.studies.l2gain.study import check_params
 
     ap = parser("l2gain-mjls", l2gain_mjls.__doc__)
     ap.add_argument("--gains", required=True, help="results/gains/markov/uarm2.parquet")
@@ -90,8 +90,8 @@ def l2gain_table(argv: list[str]) -> int:
     empirical vs certified gamma and the report section."""
     import json
 
-    from replicate import io
-    from replicate.l2gain_report import markdown_table, section, table
+    from replicate.core import io
+    from replicate.studies.l2gain.report import markdown_table, section, table
 
     ap = parser("l2gain-table", l2gain_table.__doc__)
     ap.add_argument("--inputs", nargs="+", required=True)
@@ -122,8 +122,8 @@ def l2gain_figure(argv: list[str]) -> int:
     certified gamma per design (from the table only)."""
     import pandas as pd
 
-    from replicate.figures import _check_style, save_figure
-    from replicate.l2gain_plot import plot_l2_gain
+    from replicate.paper.figures import check_style, save_figure
+    from replicate.studies.l2gain.plot import plot_l2_gain
 
     ap = parser("l2gain-figure", l2gain_figure.__doc__)
     ap.add_argument("--table", required=True)
@@ -131,7 +131,7 @@ def l2gain_figure(argv: list[str]) -> int:
     ap.add_argument("--pdf", required=True)
     ap.add_argument("--png", required=True)
     args = ap.parse_args(argv)
-    style = _check_style(json_arg(args.style, "--style"))
+    style = check_style(json_arg(args.style, "--style"))
     df = pd.read_csv(existing_file(args.table, "L2-gain table (--table)"))
     fig = plot_l2_gain(df, style)
     save_figure(fig, args.pdf, args.png, style["dpi"])

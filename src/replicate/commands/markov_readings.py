@@ -23,7 +23,7 @@ def _pairs(items: list[str], what: str) -> dict[str, str]:
 
 
 def _paper_gamma(reference: list[str]) -> float:
-    from replicate.reference import paper_value, reference_folder
+    from replicate.paper.reference import paper_value, reference_folder
 
     return paper_value("gamma.csv", reference_folder(reference), "gamma",
                        controller="markovian")
@@ -32,9 +32,9 @@ def _paper_gamma(reference: list[str]) -> float:
 def markov_reading_lmi(argv: list[str]) -> int:
     """``markov-reading-lmi --gains FILE --reference CSV... --out JSON``: the LMI optimum of
     one reading's design, the Riccati conditions at the paper's gamma and gamma_min with
-    W scaled to the paper's value (:func:`replicate.markov_account.lmi_check`)."""
-    from replicate.io import atomic_write, read_gains
-    from replicate.markov_account import lmi_check
+    W scaled to the paper's value (:func:`replicate.studies.markov_readings.account.lmi_check`)."""
+    from replicate.core.io import atomic_write, read_gains
+    from replicate.studies.markov_readings.account import lmi_check
 
     ap = parser("markov-reading-lmi", markov_reading_lmi.__doc__)
     ap.add_argument("--gains", required=True, help="the reading's Markov gains parquet")
@@ -58,9 +58,9 @@ def simulate_markov_reading(argv: list[str]) -> int:
     FILE``: the VII-C run with one reading's Markov controller, on the same plant as the
     workflow's run (``--params`` as for ``simulate``: experiments, simulation, plant,
     brakes)."""
-    from replicate import io
-    from replicate.experiments import run_experiment
-    from replicate.vocabulary import MARKOV_READINGS_EXPERIMENT
+    from replicate.core import io
+    from replicate.core.vocabulary import MARKOV_READINGS_EXPERIMENT
+    from replicate.paper.experiments import run_experiment
 
     ap = parser("simulate-markov-reading", simulate_markov_reading.__doc__)
     ap.add_argument("--reading", required=True)
@@ -94,7 +94,7 @@ def markov_readings_table(argv: list[str]) -> int:
     (config experiments.markov_fault) and ``compare`` (claim_params, energy_method);
     ``--runs`` are the other controllers' runs the VII-C claims compare with.
     """
-    from replicate.markov_report import write_readings
+    from replicate.studies.markov_readings.report import write_readings
 
     ap = parser("markov-readings-table", markov_readings_table.__doc__)
     ap.add_argument("--params", required=True)

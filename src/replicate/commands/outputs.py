@@ -5,14 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 from replicate.commands.common import json_arg, parser
-from replicate.vocabulary import FIGURES, PHASES
+from replicate.core.vocabulary import FIGURES, PHASES
 
 __all__ = ["figure", "table1", "tables", "compare", "readme"]
 
 
 def figure(argv: list[str]) -> int:
     """``figure --fig NN --inputs FILE --style JSON --opts JSON --pdf OUT --png OUT``."""
-    from replicate.figures import _check_style, make_figure, save_figure
+    from replicate.paper.figures import check_style, make_figure, save_figure
 
     ap = parser("figure", figure.__doc__)
     ap.add_argument("--fig", required=True, choices=sorted(FIGURES))
@@ -24,15 +24,15 @@ def figure(argv: list[str]) -> int:
     args = ap.parse_args(argv)
     style, opts = json_arg(args.style, "--style"), json_arg(args.opts, "--opts")
     fig = make_figure(args.fig, args.inputs, style, opts)
-    save_figure(fig, args.pdf, args.png, _check_style(style)["dpi"])
+    save_figure(fig, args.pdf, args.png, check_style(style)["dpi"])
     print(f"figure {args.fig} ({FIGURES[args.fig].caption}): wrote {args.pdf}, {args.png}")
     return 0
 
 
 def table1(argv: list[str]) -> int:
     """``table1 --parameters CSV --csv OUT --md OUT``: Table I from the parameter file."""
-    from replicate.tables import table1 as make
-    from replicate.tables import write_table
+    from replicate.paper.tables import table1 as make
+    from replicate.paper.tables import write_table
 
     ap = parser("table1", table1.__doc__)
     ap.add_argument("--parameters", required=True, help="data/uarm2_parameters.csv")
@@ -67,8 +67,8 @@ def tables(argv: list[str]) -> int:
     trajectories of Figs. 15, 17, 20. ``--reference`` names the reference tables used
     (all in one folder, e.g. ``data/reference/table4_energy.csv``).
     """
-    from replicate import tables as T
-    from replicate.reference import reference_folder
+    from replicate.paper import tables as T
+    from replicate.paper.reference import reference_folder
 
     ap = parser("tables", tables.__doc__)
     ap.add_argument("--table", required=True, type=int, choices=[2, 3, 4])
@@ -114,11 +114,11 @@ def tables(argv: list[str]) -> int:
 def compare(argv: list[str]) -> int:
     """``compare --params JSON --reference FILE... --tables ... --trajectories ... --gains ...
     --errata CSV --assumptions MD --out MD --headline MD``: the comparison report."""
-    from replicate import io
-    from replicate.claims import evaluate_claims, load_claims
-    from replicate.reference import load_errata, load_reference, reference_folder
-    from replicate.register import register_entries, register_texts
-    from replicate.report import (
+    from replicate.core import io
+    from replicate.paper.claims import evaluate_claims, load_claims
+    from replicate.paper.reference import load_errata, load_reference, reference_folder
+    from replicate.paper.register import register_entries, register_texts
+    from replicate.paper.report import (
         build_report,
         check_explanations,
         compare_numbers,
@@ -175,8 +175,8 @@ def readme(argv: list[str]) -> int:
     tables) into README.md."""
     import re
 
-    from replicate import io
-    from replicate.readme import splice
+    from replicate.core import io
+    from replicate.paper.readme import splice
 
     ap = parser("readme", readme.__doc__)
     ap.add_argument("--readme", default="README.md")

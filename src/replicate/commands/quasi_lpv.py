@@ -8,7 +8,7 @@ __all__ = ["quasi_lpv_envelope"]
 
 
 def _read_gains(items: list[str], what: str) -> dict:
-    from replicate.io import read_gains
+    from replicate.core.io import read_gains
 
     return {k: read_gains(f) for k, f in key_files(items, what, "PHASE").items()}
 
@@ -26,9 +26,9 @@ def quasi_lpv_envelope(argv: list[str]) -> int:
     """
     import pandas as pd
 
-    from replicate import io
     from replicate.controllers import quasi_lpv_envelope as env
-    from replicate.vocabulary import PHASES, QUASI_LPV_RUNS, QUASI_LPV_VARIANTS
+    from replicate.core import io
+    from replicate.core.vocabulary import PHASES, QUASI_LPV_RUNS, QUASI_LPV_VARIANTS
 
     ap = parser("quasi-lpv-envelope", quasi_lpv_envelope.__doc__)
     ap.add_argument("--gains", nargs="+", required=True, metavar="PHASE=FILE")

@@ -15,7 +15,7 @@ def _write(path: str, frame) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from replicate import io
+    from replicate.core import io
 
     with io.atomic_write(path) as tmp:
         pq.write_table(pa.Table.from_pandas(frame, preserve_index=False), tmp)
@@ -35,8 +35,13 @@ def plants(argv: list[str]) -> int:
     """``robustness-plants --params JSON --arm CSV --out PARQUET [--items STUDY=FILE...]``:
     the plants of the main study (``--params``: the ``robustness`` section) and of every
     item study (the same draws, only its items on)."""
-    from replicate.plant import sample_plants
-    from replicate.robustness import MAIN_STUDY, check_study, study_sections, study_size
+    from replicate.arm.plant import sample_plants
+    from replicate.studies.robustness.study import (
+        MAIN_STUDY,
+        check_study,
+        study_sections,
+        study_size,
+    )
 
     ap = parser("robustness-plants", plants.__doc__)
     ap.add_argument("--params", required=True, help="JSON of config['robustness']")
@@ -64,17 +69,17 @@ def shard(argv: list[str]) -> int:
 
     ``--params`` holds ``experiments, simulation, brakes, plant, robustness, compare``.
     """
-    from replicate.claims import load_claims
-    from replicate.reference import reference_folder
-    from replicate.robustness import (
+    from replicate.core.vocabulary import ROBUSTNESS_KINDS, all_gains
+    from replicate.paper.claims import load_claims
+    from replicate.paper.reference import reference_folder
+    from replicate.studies.robustness.shard import gains_key, run_shard
+    from replicate.studies.robustness.study import (
         MAIN_STUDY,
         shard_range,
         study_plants,
         study_sections,
         study_size,
     )
-    from replicate.robustness_shard import gains_key, run_shard
-    from replicate.vocabulary import ROBUSTNESS_KINDS, all_gains
 
     ap = parser("robustness-shard", shard.__doc__)
     ap.add_argument("--params", required=True)
@@ -120,8 +125,8 @@ def gather(argv: list[str]) -> int:
     --numbers-in FILE... --band-in FILE... --metrics OUT --study-metrics OUT --claims OUT
     --numbers OUT --band OUT``: every shard into the study's tables (``--params``: the
     ``robustness`` section)."""
-    from replicate.robustness_shard import gather as stack
-    from replicate.vocabulary import ROBUSTNESS_KINDS
+    from replicate.core.vocabulary import ROBUSTNESS_KINDS
+    from replicate.studies.robustness.shard import gather as stack
 
     ap = parser("robustness-gather", gather.__doc__)
     ap.add_argument("--params", required=True)
@@ -146,12 +151,12 @@ def gather(argv: list[str]) -> int:
 def plot(argv: list[str]) -> int:
     """``robustness-plot --study-metrics PARQUET --band PARQUET --nominal FILE... --style
     JSON --params JSON --pdf OUT... --png OUT...``: the metrics figure and the VI-C band
-    figure (:data:`replicate.vocabulary.ROBUSTNESS_FIGURES` order)."""
-    from replicate import io
-    from replicate.figures import save_figure
-    from replicate.robustness import study_sections
-    from replicate.robustness_plot import plot_band, plot_metrics
-    from replicate.vocabulary import ROBUSTNESS_BAND_FIGURE, ROBUSTNESS_FIGURES
+    figure (:data:`replicate.core.vocabulary.ROBUSTNESS_FIGURES` order)."""
+    from replicate.core import io
+    from replicate.core.vocabulary import ROBUSTNESS_BAND_FIGURE, ROBUSTNESS_FIGURES
+    from replicate.paper.figures import save_figure
+    from replicate.studies.robustness.plot import plot_band, plot_metrics
+    from replicate.studies.robustness.study import study_sections
 
     ap = parser("robustness-plot", plot.__doc__)
     ap.add_argument("--study-metrics", required=True)
@@ -182,10 +187,10 @@ def plot(argv: list[str]) -> int:
 
 
 def _nominal(trajectories, gains):
-    """The paper-figure runs and the designs as a :class:`replicate.claims.Context`."""
-    from replicate import io
-    from replicate.claims import Context
-    from replicate.robustness_shard import gains_key
+    """The paper-figure runs and the designs as a :class:`replicate.paper.claims.Context`."""
+    from replicate.core import io
+    from replicate.paper.claims import Context
+    from replicate.studies.robustness.shard import gains_key
 
     ctx = Context()
     for p in map(Path, trajectories):
@@ -197,7 +202,7 @@ def _nominal(trajectories, gains):
 
 def _paper(refdir) -> dict[str, float]:
     """The paper's Table IV energies and disturbance ratios by number id (T4-*, DR-*)."""
-    from replicate.reference import load_reference
+    from replicate.paper.reference import load_reference
 
     out = {f"T4-{r['controller']}": float(r["energy_Nms"])
            for _, r in load_reference("table4_energy.csv", refdir).iterrows()}
@@ -212,11 +217,11 @@ def report(argv: list[str]) -> int:
     --out MD``: the report section (``--params``: ``robustness``, ``compare`` and the
     disturbance experiments; the trajectories and gains are the paper-figure runs', for the
     nominal verdicts and values; the figures are linked, not read)."""
-    from replicate import io
-    from replicate.claims import load_claims
-    from replicate.reference import reference_folder
-    from replicate.robustness_report import section
-    from replicate.robustness_shard import claim_rows, number_rows, number_specs
+    from replicate.core import io
+    from replicate.paper.claims import load_claims
+    from replicate.paper.reference import reference_folder
+    from replicate.studies.robustness.report import section
+    from replicate.studies.robustness.shard import claim_rows, number_rows, number_specs
 
     ap = parser("robustness-report", report.__doc__)
     ap.add_argument("--params", required=True)

@@ -17,13 +17,13 @@ def evaluate(argv: list[str]) -> int:
     ``--params`` is the variant's ``compare`` configuration; the gains and trajectories are
     the variant's own where the varied key reaches them, the default run's elsewhere.
     """
-    from replicate import io
-    from replicate.claims import Context, load_claims
-    from replicate.reference import reference_folder
-    from replicate.report import load_context, reference_numbers
-    from replicate.sensitivity_study import evaluate as numbers
-    from replicate.tables import table2, table4
-    from replicate.vocabulary import TABLE2_CONTROLLERS, TABLE4_RUNS
+    from replicate.core import io
+    from replicate.core.vocabulary import TABLE2_CONTROLLERS, TABLE4_RUNS
+    from replicate.paper.claims import Context, load_claims
+    from replicate.paper.reference import reference_folder
+    from replicate.paper.report import load_context, reference_numbers
+    from replicate.paper.tables import table2, table4
+    from replicate.studies.sensitivity.study import evaluate as numbers
 
     ap = parser("sensitivity-evaluate", evaluate.__doc__)
     ap.add_argument("--params", required=True, help="JSON of the variant's config['compare']")
@@ -56,9 +56,9 @@ def gather(argv: list[str]) -> int:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from replicate import io
-    from replicate.sensitivity import Variant
-    from replicate.sensitivity_study import gather as stack
+    from replicate.core import io
+    from replicate.studies.sensitivity.registry import Variant
+    from replicate.studies.sensitivity.study import gather as stack
 
     ap = parser("sensitivity-gather", gather.__doc__)
     ap.add_argument("--default", required=True)
@@ -84,8 +84,8 @@ def plot(argv: list[str]) -> int:
     --style JSON``: one tornado figure per headline number."""
     import pandas as pd
 
-    from replicate.figures import save_figure
-    from replicate.sensitivity_plot import plot_tornado
+    from replicate.paper.figures import save_figure
+    from replicate.studies.sensitivity.plot import plot_tornado
 
     ap = parser("sensitivity-plot", plot.__doc__)
     ap.add_argument("--table", required=True)
@@ -108,8 +108,8 @@ def report(argv: list[str]) -> int:
     """``sensitivity-report --table PARQUET --params JSON --figures FILE... --out MD``."""
     import pandas as pd
 
-    from replicate import io
-    from replicate.sensitivity_study import report_section
+    from replicate.core import io
+    from replicate.studies.sensitivity.study import report_section
 
     ap = parser("sensitivity-report", report.__doc__)
     ap.add_argument("--table", required=True)

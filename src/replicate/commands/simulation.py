@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from replicate.commands.common import json_arg, key_files, parser, read_arm
-from replicate.vocabulary import CONTROLLERS, EXPERIMENTS
+from replicate.core.vocabulary import CONTROLLERS, EXPERIMENTS
 
 __all__ = ["simulate", "disturbance_ratio"]
 
@@ -20,8 +20,8 @@ def simulate(argv: list[str]) -> int:
     ``simulation``, ``plant`` and ``brakes``; ``--arm`` is Table I, the controllers' model
     and the base of the simulated plant.
     """
-    from replicate import io
-    from replicate.experiments import run_experiment
+    from replicate.core import io
+    from replicate.paper.experiments import run_experiment
 
     ap = parser("simulate", simulate.__doc__)
     ap.add_argument("--experiment", required=True, choices=list(EXPERIMENTS))
@@ -54,9 +54,9 @@ def disturbance_ratio(argv: list[str]) -> int:
     """
     import pandas as pd
 
-    from replicate import io
-    from replicate.experiments import TIME_BASES
-    from replicate.reference import load_reference, reference_folder
+    from replicate.core import io
+    from replicate.paper.experiments import TIME_BASES
+    from replicate.paper.reference import load_reference, reference_folder
 
     ap = parser("disturbance-ratio", disturbance_ratio.__doc__)
     ap.add_argument("--trajectories", nargs="+", required=True)

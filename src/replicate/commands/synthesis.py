@@ -1,9 +1,9 @@
 """Commands of the three syntheses: ``synth-game-theory``, ``synth-quasi-lpv``,
 ``synth-markov``.
 
-Each runs its method's ``synthesize`` (one :class:`~replicate.controllers.base.
+Each runs its method's ``synthesize`` (one :class:`~replicate.theory.result.
 SynthesisResult` shape) and writes the tidy gains with the result's metadata; solver
-trouble raises :class:`~replicate.controllers.base.SynthesisError` and writes nothing.
+trouble raises :class:`~replicate.core.errors.SynthesisError` and writes nothing.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from replicate.commands.common import json_arg, parser, read_arm
-from replicate.controllers.base import SynthesisResult
-from replicate.io import write_gains
-from replicate.vocabulary import PHASES
+from replicate.core.io import write_gains
+from replicate.core.vocabulary import PHASES
+from replicate.theory.result import SynthesisResult
 
 __all__ = ["synth_game_theory", "synth_quasi_lpv", "synth_markov"]
 
@@ -89,11 +89,11 @@ def synth_markov(argv: list[str]) -> int:
     """``synth-markov --params JSON --transition CSV --arm CSV --out FILE``: Section VII.
 
     ``--params`` is one reading's resolved settings,
-    ``replicate.markov_readings.resolve(config['markov'], reading)``; ``--arm`` is that
-    reading's design model (``design_parameters``).
+    ``replicate.studies.markov_readings.readings.resolve(config['markov'], reading)``; ``--arm`` is
+    that reading's design model (``design_parameters``).
     """
     from replicate.controllers import markov
-    from replicate.transition import read_transition
+    from replicate.theory.transition import read_transition
 
     ap = parser("synth-markov", synth_markov.__doc__)
     ap.add_argument("--params", required=True, help="JSON of one reading's settings")

@@ -36,10 +36,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from replicate import io, model
-from replicate.controllers.base import SolverInfo, SynthesisError, SynthesisResult
-from replicate.partition import PARTITIONS, Partition, reduced_dynamics
-from replicate.state import error_state
+from replicate.arm import model
+from replicate.arm.partition import PARTITIONS, Partition, reduced_dynamics
+from replicate.arm.state import error_state
+from replicate.core import io
+from replicate.core.errors import SynthesisError
+from replicate.theory.result import SolverInfo, SynthesisResult
 
 __all__ = ["GameTheoryDesign", "design", "design_matrices", "synthesize",
            "GameTheoryController", "controller_from_gains"]
@@ -71,7 +73,7 @@ class GameTheoryDesign:
         return self.Q1.shape[0]
 
     def gains(self) -> dict:
-        """Entries for :func:`replicate.io.write_gains`."""
+        """Entries for :func:`replicate.core.io.write_gains`."""
         return {
             "Q": self.Q, "Q1": self.Q1, "Q2": self.Q2, "Q12": self.Q12, "R": self.R,
             "R1": self.R1, "T0": self.T0, "K": self.K, "gamma": self.gamma,

@@ -1,16 +1,16 @@
 """Markov-jump H-infinity control of the UArm II (Section VII, after Costa & do Val 1996).
 
 The arm's side of the design; the MJLS H-infinity solver itself is robot-agnostic and lives
-in :mod:`replicate.controllers.mjls` (LMI cross-checks: :mod:`~replicate.controllers.mjls_lmi`).
+in :mod:`replicate.theory.mjls` (LMI cross-checks: :mod:`~replicate.theory.mjls_lmi`).
 
 1. **Markov model** (Section VII-A). The arm is linearized, eq. (35)-(36)
-   (:mod:`replicate.linearize`), at the eight points of Table III for the three phases
+   (:mod:`replicate.arm.linearize`), at the eight points of Table III for the three phases
    AAA, APA_u and APA_l: 24 operation points, modes 1-8 AAA, 9-16 APA_u, 17-24 APA_l
    (mode = 8 * phase + point). Table III's point ``p = 1 + i1 + 2 i2 + 4 i3`` with
    ``i_j = 0`` for 5 deg and 1 for 15 deg.
 
    *Sign convention* (the printed one is inconsistent, notes section 2): the state is the
-   joint-indexed tracking error of :mod:`replicate.state`, ``x = [e1 e2 e3 de1 de2 de3]``
+   joint-indexed tracking error of :mod:`replicate.arm.state`, ``x = [e1 e2 e3 de1 de2 de3]``
    with ``e = q - q^d``; the preliminary PD acts as ``tau = u - K_P e_c - K_D de_c``
    (stabilizing for the printed gains in all three phases); the performance output is
    ``z = [e; tau]``, i.e. ``C = [[I_c, 0], [-K]]`` and ``D = [0; I_3]``. Each phase's
@@ -21,11 +21,11 @@ in :mod:`replicate.controllers.mjls` (LMI cross-checks: :mod:`~replicate.control
    erased, across a jump. The passive joint's input column is zero and ``W = B`` (the
    disturbance enters as a torque, eq. (36)).
 
-2. **Transition matrix** of the block form (37): :mod:`replicate.transition`.
+2. **Transition matrix** of the block form (37): :mod:`replicate.theory.transition`.
 
 3. **Synthesis** (:func:`synthesize`): the coupled Riccati equations of Section VII-B with a
-   gamma bisection (:func:`replicate.controllers.mjls.synthesize`), as a
-   :class:`~replicate.controllers.base.SynthesisResult`.
+   gamma bisection (:func:`replicate.theory.mjls.synthesize`), as a
+   :class:`~replicate.theory.result.SynthesisResult`.
 
 4. :func:`controller_from_gains` builds the sampled controller used by the simulator.
 
@@ -46,14 +46,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from replicate import model
-from replicate.controllers.base import SynthesisResult
-from replicate.controllers.mjls import MJLS, spectral_radius_L
-from replicate.controllers.mjls import synthesize as mjls_synthesize
-from replicate.linearize import linearize
-from replicate.partition import PARTITIONS
-from replicate.state import error_state
-from replicate.vocabulary import OPERATION_POINTS, PHASES
+from replicate.arm import model
+from replicate.arm.linearize import linearize
+from replicate.arm.partition import PARTITIONS
+from replicate.arm.state import error_state
+from replicate.core.vocabulary import OPERATION_POINTS, PHASES
+from replicate.theory.mjls import MJLS, spectral_radius_L
+from replicate.theory.mjls import synthesize as mjls_synthesize
+from replicate.theory.result import SynthesisResult
 
 __all__ = [
     "N_POINTS",
@@ -103,7 +103,7 @@ def mode_symmetry() -> list[int]:
 
     ``M`` does not depend on ``q1`` (Appendix), so the two points have the same model, and
     the transition matrix (37) treats the points of a phase alike; the LMI oracle uses it
-    to halve its size (:func:`replicate.controllers.mjls_lmi.lump`, which checks it).
+    to halve its size (:func:`replicate.theory.mjls_lmi.lump`, which checks it).
 
     >>> mode_symmetry()[:4], mode_symmetry()[16:18]
     ([1, 0, 3, 2], [17, 16])
@@ -303,7 +303,7 @@ def build_markov_model(cfg: dict, P, params: model.ArmParameters) -> MarkovModel
     Examples
     --------
     >>> from replicate.config import load_config
-    >>> from replicate.transition import transition_from_blocks
+    >>> from replicate.theory.transition import transition_from_blocks
     >>> mm = build_markov_model(load_config()["markov"], transition_from_blocks(),
     ...                         model.load_parameters())
     >>> mm.system.A.shape, mm.system.B.shape, int(mm.point[13]), int(mm.phase_index[13])
@@ -414,7 +414,7 @@ def controller_from_gains(path, phase: str, arm=None) -> MarkovController:
     ...
     FileNotFoundError: missing.parquet: parquet input not found
     """
-    from replicate.io import read_gains
+    from replicate.core.io import read_gains
 
     mats, meta = read_gains(path)
     for key in ("F", "K"):
@@ -501,7 +501,8 @@ def _gains_and_metadata(mm: MarkovModel, res, arm, transition_source: str,
         "sign": cfg["sign"],
         "disturbance_scale": cfg["disturbance_scale"],
         "pd_gains": cfg["pd_gains"],
-        "reading": cfg["reading"],  # the reading's name (replicate.markov_readings)
+        # the reading's name (replicate.studies.markov_readings.readings)
+        "reading": cfg["reading"],
         "transition_source": transition_source,
         "arm_source": arm_source,
         "arm_parameters": {k: list(getattr(arm, k)) for k in ("m", "I", "L", "lc", "F")},

@@ -3,22 +3,23 @@
 The 24-mode model of Section VII-A (:mod:`replicate.controllers.markov`) generalised: the
 AAA modes plus, for each faulty joint j, its unlocked and locked sets at the eight points
 of Table III, 8 + 3 x 16 = 56 modes in the order of
-:data:`replicate.fault_vocabulary.GENERAL_PHASES` (mode = 8 * phase index + point). Each
+:data:`replicate.arm.faults.GENERAL_PHASES` (mode = 8 * phase index + point). Each
 mode is built exactly as in the 24-mode model (:func:`replicate.controllers.markov._mode`:
 linearization, ZOH, preliminary PD, joint-indexed embedding), so the modes of AAA and of
-the joint-2 fault are the paper's (``tests/test_general_faults.py``). The transition
-matrix is (37) generalised (:mod:`replicate.transition_general`); the synthesis is the same
-coupled-Riccati bisection (:func:`replicate.controllers.mjls.synthesize`).
+the joint-2 fault are the paper's (``tests/studies/general_faults/test_general_faults.py``). The
+transition matrix is (37) generalised (:mod:`replicate.arm.fault_transition`); the synthesis is
+the same coupled-Riccati bisection (:func:`replicate.theory.mjls.synthesize`).
 
 The preliminary PD gains of the four new phases are ``general_faults.markov.pd_gains``
 (A-GF-3); the other settings are the default reading's (``markov``).
 
 Examples
 --------
->>> from replicate.config import load_config
->>> from replicate import model
->>> from replicate.transition_general import general_transition
->>> cfg = general_params(load_config())
+>>> from replicate.config import load_config, default_markov_settings
+>>> from replicate.arm import model
+>>> from replicate.arm.fault_transition import general_transition
+>>> c = load_config()
+>>> cfg = general_params(default_markov_settings(c), c["general_faults"]["markov"])
 >>> mm = build_general_model(cfg, general_transition(), model.load_parameters())
 >>> mm.system.A.shape, int(mm.phase_index[-1]), int(mm.point[-1])
 ((56, 6, 6), 6, 8)
@@ -30,14 +31,14 @@ import time
 
 import numpy as np
 
-from replicate import model
+from replicate.arm import model
+from replicate.arm.fault_partition import GENERAL_PARTITIONS
+from replicate.arm.faults import GENERAL_N_MODES, GENERAL_PHASES, NEW_FAULT_PHASES
 from replicate.controllers import markov
-from replicate.controllers.base import SynthesisResult
-from replicate.controllers.mjls import MJLS
-from replicate.controllers.mjls import synthesize as mjls_synthesize
-from replicate.fault_partition import GENERAL_PARTITIONS
-from replicate.fault_vocabulary import GENERAL_N_MODES, GENERAL_PHASES, NEW_FAULT_PHASES
-from replicate.vocabulary import OPERATION_POINTS
+from replicate.core.vocabulary import OPERATION_POINTS
+from replicate.theory.mjls import MJLS
+from replicate.theory.mjls import synthesize as mjls_synthesize
+from replicate.theory.result import SynthesisResult
 
 __all__ = ["general_params", "build_general_model", "synthesize_general",
            "GeneralMarkovController", "general_controller_from_gains"]
@@ -45,20 +46,19 @@ __all__ = ["general_params", "build_general_model", "synthesize_general",
 N_POINTS = OPERATION_POINTS
 
 
-def general_params(cfg: dict) -> dict:
-    """The settings of the general design from the whole validated configuration: the
-    default reading's ``markov`` settings (checked by :func:`markov.check_params`) with the
-    PD gains of every phase, the new ones from ``general_faults.markov.pd_gains``.
+def general_params(markov_settings: dict, general_markov: dict) -> dict:
+    """The settings of the general design: one reading's ``markov`` settings (resolved by
+    the caller, e.g. :func:`replicate.studies.markov_readings.readings.resolve`; checked by
+    :func:`markov.check_params`) with the PD gains of every phase, the new ones from
+    ``general_markov["pd_gains"]`` (config ``general_faults.markov``).
 
     Raises
     ------
     ValueError
         Naming the key, the value and the rule (a PD gain of the wrong shape).
     """
-    from replicate import markov_readings as MR
-
-    mk = markov.check_params(MR.resolve(cfg["markov"], MR.default_reading(cfg["markov"])))
-    new = cfg["general_faults"]["markov"]["pd_gains"]
+    mk = markov.check_params(markov_settings)
+    new = general_markov["pd_gains"]
     pd = dict(mk["pd_gains"])
     for ph in NEW_FAULT_PHASES:
         part = GENERAL_PARTITIONS[ph]
@@ -132,7 +132,7 @@ class GeneralMarkovController(markov.MarkovController):
 
 def general_controller_from_gains(path, phase: str, arm=None) -> GeneralMarkovController:
     """The phase's controller from ``results/gains/markov/uarm2_general.parquet``."""
-    from replicate.io import read_gains
+    from replicate.core.io import read_gains
 
     mats, meta = read_gains(path)
     if meta.get("n_modes") != GENERAL_N_MODES:
@@ -154,7 +154,7 @@ def general_mode_symmetry() -> list[int]:
 
 def lmi_check(system: MJLS, gamma: float, gamma_lower: float, *, lumped: bool) -> dict:
     """The independent check of the 56-mode design: the LMI synthesis optimum
-    (:func:`replicate.controllers.mjls_lmi.lmi_synthesis`, interior point, no Riccati), on
+    (:func:`replicate.theory.mjls_lmi.lmi_synthesis`, interior point, no Riccati), on
     the exact lumped 28-mode reduction by :func:`general_mode_symmetry` when ``lumped``.
     ``bracketed`` says whether it lies in the Riccati bisection's final bracket
     ``[gamma_lower, gamma]`` (relative slack 1e-6).
@@ -164,8 +164,8 @@ def lmi_check(system: MJLS, gamma: float, gamma_lower: float, *, lumped: bool) -
     SynthesisError
         If the LMI problem is not solved (its status in the message).
     """
-    from replicate.controllers.base import SynthesisError
-    from replicate.controllers.mjls_lmi import lmi_synthesis
+    from replicate.core.errors import SynthesisError
+    from replicate.theory.mjls_lmi import lmi_synthesis
 
     t0 = time.perf_counter()
     sym = [general_mode_symmetry()] if lumped else []
@@ -198,18 +198,18 @@ def synthesis_times(systems: dict, cfg: dict) -> dict:
 def joint_submodel(system: MJLS, joint: int) -> MJLS:
     """The 24-mode model of a fault of ``joint`` alone: the AAA modes and that joint's two
     sets of ``system`` (56 modes) with the paper's matrix (37)
-    (:func:`replicate.transition.transition_from_blocks`). For joint 2 it is the paper's
-    24-mode model (``tests/test_general_faults.py``).
+    (:func:`replicate.theory.transition.transition_from_blocks`). For joint 2 it is the paper's
+    24-mode model (``tests/studies/general_faults/test_general_faults.py``).
 
-    >>> from replicate.controllers.mjls import MJLS
+    >>> from replicate.theory.mjls import MJLS
     >>> import numpy as np
     >>> z = np.zeros((56, 1, 1))
     >>> s = MJLS(A=z, B=z, W=z, C=z, D=z, P=np.eye(56))
     >>> joint_submodel(s, 3).N
     24
     """
-    from replicate.transition import transition_from_blocks
-    from replicate.transition_general import fault_blocks
+    from replicate.arm.fault_transition import fault_blocks
+    from replicate.theory.transition import transition_from_blocks
 
     u, lk = fault_blocks(joint)
     sub = np.r_[np.arange(N_POINTS), np.arange(u.start, u.stop), np.arange(lk.start, lk.stop)]

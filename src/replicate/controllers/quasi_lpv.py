@@ -4,7 +4,7 @@ The tracking-error dynamics (4) (fully actuated) and (7) (underactuated) are wri
 the quasi-LPV model (11) with ``B1 = B2 = [I; 0]``, ``C1 = I``, ``C2 = 0`` and
 ``A(rho) = [[-M^-1 C, 0], [I, 0]]`` (``Mbar, Cbar`` of eq. (5)-(7) for APA phases). The
 state feedback of Theorem IV.1 is ``u = -(B2' X^-1(rho) + C2) x`` (eq. (13), whose printed
-``B2`` lacks the transpose); :mod:`replicate.controllers.lmi` solves LMI (12) on a grid with
+``B2`` lacks the transpose); :mod:`replicate.theory.lmi` solves LMI (12) on a grid with
 the X-N iteration.
 
 Interpretations (docs/assumptions.md, A-QLPV-*):
@@ -25,7 +25,7 @@ Interpretations (docs/assumptions.md, A-QLPV-*):
 Examples
 --------
 >>> from replicate.config import load_config
->>> from replicate.model import nominal_parameters
+>>> from replicate.arm.model import nominal_parameters
 >>> cfg = load_config()
 >>> params = {**cfg["quasi_lpv"]["AAA"], "solver": "SCHUR_IPM", "seed": cfg["seed"]}
 >>> spec = parse_params("AAA", params)
@@ -43,15 +43,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from replicate import model as arm
-from replicate.controllers import lmi, xn_iteration
+from replicate.arm import model as arm
+from replicate.arm.fault_partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
+from replicate.arm.partition import Partition, reduced_dynamics
+from replicate.arm.state import error_state, velocity_first
 from replicate.controllers import quasi_lpv_envelope as envelope
-from replicate.controllers.base import STATUS_OK, SolverInfo, SynthesisResult
 from replicate.controllers.quasi_lpv_params import KEYS, DesignSpec, parse_params
-from replicate.fault_partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
-from replicate.partition import Partition, reduced_dynamics
-from replicate.state import error_state, velocity_first
-from replicate.vocabulary import QUASI_LPV_VARIANTS as VARIANTS
+from replicate.core.vocabulary import QUASI_LPV_VARIANTS as VARIANTS
+from replicate.theory import lmi, xn_iteration
+from replicate.theory.result import STATUS_OK, SolverInfo, SynthesisResult
 
 __all__ = [
     "KEYS",
@@ -82,7 +82,7 @@ def build_model(spec: DesignSpec, params: arm.ArmParameters,
     """The quasi-LPV model (11) of ``spec.phase`` (eq. (4) or (7)) with frozen ``A(rho)``.
 
     The state is the paper's ``x_c = [dq~_c; q~_c]`` of eq. (3)/(6) (velocity first; the
-    rest of the project orders positions first, :mod:`replicate.state`). ``params`` is the
+    rest of the project orders positions first, :mod:`replicate.arm.state`). ``params`` is the
     arm model (Table I). At design time ``q = design_q`` plus ``rho`` on the scheduled
     positions; ``dq`` equals ``rho`` on scheduled velocities, zero on locked joints and, on
     the other joints, zero (``zero``) or every vertex of ``+-velocity_bound``
@@ -312,7 +312,7 @@ def synthesize(phase: str, params: dict, arm_params: arm.ArmParameters, *,
 
 
 def gains_entries(design: QuasiLPVDesign) -> dict:
-    """The tidy-gains entries of a design (see :func:`replicate.io.write_gains`)."""
+    """The tidy-gains entries of a design (see :func:`replicate.core.io.write_gains`)."""
     res, model = design.result, design.model
     m = design.spec.m
     entries = {
@@ -347,7 +347,7 @@ class QuasiLPVController:
 
     ``u = -(B2' X^-1(rho) + C2) x~_c`` (eq. (13)) with ``rho`` taken from the actual error and
     clipped to the design box; torque by eq. (4) (AAA) / eq. (8) (APA phases) computed with
-    :func:`replicate.partition.reduced_dynamics`, placed at the active joints. ``params`` is
+    :func:`replicate.arm.partition.reduced_dynamics`, placed at the active joints. ``params`` is
     the arm model (Table I).
     """
 
@@ -423,7 +423,7 @@ class QuasiLPVController:
 
 def controller_from_gains(path, phase: str, arm_params: arm.ArmParameters) -> QuasiLPVController:
     """Load ``results/gains/quasi_lpv/<phase>.parquet`` and return its controller."""
-    from replicate.io import read_gains
+    from replicate.core.io import read_gains
 
     gains, meta = read_gains(path)
     return QuasiLPVController(gains, meta, phase, arm_params)

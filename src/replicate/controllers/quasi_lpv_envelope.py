@@ -37,10 +37,10 @@ import math
 
 import numpy as np
 
-from replicate import model as arm
-from replicate.controllers import lmi
-from replicate.partition import PARTITIONS, reduced_dynamics
-from replicate.state import error_state, velocity_first
+from replicate.arm import model as arm
+from replicate.arm.partition import PARTITIONS, reduced_dynamics
+from replicate.arm.state import error_state, velocity_first
+from replicate.theory import lmi
 
 __all__ = ["velocity_ranges", "outside_velocity", "outside", "sample_checks", "run_rows",
            "FLAGS"]
@@ -234,7 +234,7 @@ def max_velocity_row(frame, experiment: str, controller: str) -> dict:
 
 def section(designs: list[dict], runs: list[dict], velocities: list[dict]) -> str:
     """The report section (Markdown, starting with ``## ``)."""
-    from replicate.markdown import markdown_table
+    from replicate.core.markdown import markdown_table
 
     bound = max(d["velocity_box_deg_s"] for d in designs)
     vmax = max(v["max_abs_dq_deg_s"] for v in velocities)

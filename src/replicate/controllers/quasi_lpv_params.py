@@ -23,9 +23,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from replicate.controllers import lmi
-from replicate.controllers.lmi_program import SOLVERS
-from replicate.fault_partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
+from replicate.arm.fault_partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
+from replicate.theory import lmi
+from replicate.theory.lmi_program import SOLVERS
 
 __all__ = ["DesignSpec", "parse_params", "KEYS", "DEG", "OPTIONS_OF"]
 

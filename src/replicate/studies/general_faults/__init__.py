@@ -1,0 +1,1 @@
+"""Faults in any joint: the paper's Markovian extension to every joint."""

@@ -1,0 +1,1 @@
+"""The empirical L2 gains of every design beside the gamma it certifies."""

@@ -1,0 +1,1 @@
+"""The Monte Carlo study of the robustness claims over uncertain plants."""

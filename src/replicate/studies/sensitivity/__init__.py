@@ -1,0 +1,1 @@
+"""The sensitivity of every result to the project's unstated choices (docs/choices.yaml)."""

@@ -1,0 +1,61 @@
+"""Pinned regression of what each experiment does: final error, peak torque, energy and
+settling time of every run of the workflow, against ``tests/data/pinned_runs.csv``.
+
+The unit tests check each part on its own; this catches a change that moves the results
+(the sign of a disturbance, a torque law, a phase switch) while every part still looks
+right. The table is updated deliberately, with the reason in the commit, when the physics
+changes. Tolerances: relative 1e-5 (plus 1e-7 absolute) on the continuous numbers, one
+control sample on the settling time (it is a sample instant).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from replicate.config import load_config
+from replicate.core import io
+from replicate.core.vocabulary import RUNS, trajectory_path
+from replicate.paper.metrics import energy, joint_columns, settling_time
+
+PINNED = Path(__file__).resolve().parents[1] / "data" / "pinned_runs.csv"
+RTOL, ATOL = 1e-5, 1e-7
+SETTLE_BAND_DEG = 1.0
+
+
+def key_numbers(df: pd.DataFrame, qf_deg) -> dict:
+    """The pinned quantities of one trajectory."""
+    t = df["t"].to_numpy(dtype=float)
+    err = np.degrees(joint_columns(df, "q")) - np.asarray(qf_deg, dtype=float)
+    tau = joint_columns(df, "tau")
+    return {"final_error_deg": float(np.abs(err[-1]).max()),
+            "peak_torque_Nm": float(np.abs(tau).max()),
+            "energy_Nms": energy(t, tau),
+            "settling_time_s": settling_time(t, err, 0.0, SETTLE_BAND_DEG)}
+
+
+def test_pinned_table_covers_every_run():
+    pinned = pd.read_csv(PINNED, comment="#")
+    assert list(zip(pinned["experiment"], pinned["controller"], strict=True)) == list(RUNS)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("run", RUNS, ids=[f"{e}/{c}" for e, c in RUNS])
+def test_run_matches_its_pinned_numbers(clean_run, run):
+    experiment, controller = run
+    cfg = load_config(clean_run)
+    pinned = pd.read_csv(PINNED, comment="#").set_index(["experiment", "controller"])
+    expected = pinned.loc[run]
+    df, meta = io.read_trajectory(clean_run / trajectory_path(experiment, controller))
+    got = key_numbers(df, cfg["experiments"][experiment]["qf_deg"])
+    Ts = meta["Ts"]
+    for name, value in got.items():
+        want = float(expected[name])
+        if name == "settling_time_s":
+            assert math.isfinite(value) and abs(value - want) <= Ts + 1e-9, (name, value, want)
+        else:
+            assert value == pytest.approx(want, rel=RTOL, abs=ATOL), (name, value, want)
