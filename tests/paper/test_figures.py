@@ -174,7 +174,7 @@ def test_options_and_style_have_no_hidden_defaults(inputs, tmp_path, capsys):
     """Every switch and style key comes from the validated configuration: leaving one out
     is an error naming it (the defaults live in config/schema.yaml only)."""
     partial = {k: v for k, v in opts("05").items() if k != "show_reference"}
-    with pytest.raises(ValueError, match=r"figures.fig05: options \['show_reference'\] missing"):
+    with pytest.raises(ValueError, match=r"'figures.fig05' = \['show_reference'\]: rule"):
         figures.make_figure("05", inputs["05"], STYLE, partial)
     style = {k: v for k, v in STYLE.items() if k != "font_size"}
     with pytest.raises(ValueError, match=r"missing keys \['font_size'\]"):
@@ -184,7 +184,7 @@ def test_options_and_style_have_no_hidden_defaults(inputs, tmp_path, capsys):
     assert cli_main(["figure", "--fig", "05", "--inputs", str(inputs["05"]), "--style",
                      json.dumps(STYLE), "--opts", "{}", "--pdf", str(pdf),
                      "--png", str(png)]) == 1
-    assert "error: figures.fig05: options" in capsys.readouterr().err
+    assert "error: config key 'figures.fig05' = " in capsys.readouterr().err
     assert not pdf.exists() and not png.exists()
 
 

@@ -16,6 +16,8 @@ import argparse
 import json
 from pathlib import Path
 
+from replicate.core.checks import check_slice
+
 __all__ = ["parser", "json_arg", "read_arm", "existing_file", "key_files"]
 
 
@@ -30,9 +32,7 @@ def json_arg(text: str, name: str) -> dict:
         value = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{name}: not valid JSON ({exc})") from None
-    if not isinstance(value, dict):
-        raise ValueError(f"{name} = {text!r}: expected a JSON object")
-    return value
+    return check_slice(name, value)
 
 
 def existing_file(path: str, what: str) -> Path:

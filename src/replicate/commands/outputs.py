@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from replicate.commands.common import json_arg, parser
+from replicate.core.checks import check_slice
 from replicate.core.vocabulary import FIGURES, PHASES
 
 __all__ = ["figure", "table1", "tables", "compare", "readme"]
@@ -140,9 +141,7 @@ def compare(argv: list[str]) -> int:
     ap.add_argument("--headline", required=True)
     args = ap.parse_args(argv)
     params = json_arg(args.params, "--params")
-    missing = [k for k in ("rel_tol", "energy_method", "claim_params") if k not in params]
-    if missing:
-        raise ValueError(f"compare: keys {missing} missing from --params")
+    check_slice("compare --params", params, required=("rel_tol", "energy_method", "claim_params"))
     rel_tol = params["rel_tol"]
     if not isinstance(rel_tol, int | float) or not (0 < rel_tol < 1):
         raise ValueError(f"compare.rel_tol = {rel_tol!r}: must be a number in (0, 1)")

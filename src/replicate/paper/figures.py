@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from replicate.core import io
+from replicate.core.checks import check_slice
 from replicate.core.vocabulary import FIGURES, OPERATION_POINTS, PHASES
 from replicate.paper.metrics import events
 
@@ -62,13 +63,7 @@ BLOCK_NAMES = {(0, 0): r"$\mathcal{P}_{AAA}$", (1, 1): r"$\mathcal{P}_{APA_u}$",
 
 
 def check_style(style: Mapping) -> dict:
-    if not isinstance(style, Mapping):
-        raise ValueError(f"figures.style = {style!r}: expected a mapping")
-    unknown = sorted(set(style) - set(STYLE_KEYS))
-    missing = [k for k in STYLE_KEYS if k not in style]
-    if unknown or missing:
-        raise ValueError(f"figures.style: unknown keys {unknown}, missing keys {missing}; "
-                         f"expected {list(STYLE_KEYS)}")
+    style = check_slice("figures.style", style, required=STYLE_KEYS, allowed=STYLE_KEYS)
     out = {}
     for key, val in style.items():
         if not isinstance(val, int | float) or isinstance(val, bool) or not val > 0:
@@ -78,12 +73,7 @@ def check_style(style: Mapping) -> dict:
 
 
 def _check_opts(opts: Mapping, fig: str) -> dict:
-    if not isinstance(opts, Mapping):
-        raise ValueError(f"figures.fig{fig} = {opts!r}: expected a mapping")
-    missing = [k for k in BOOL_OPTIONS if k not in opts]
-    if missing:
-        raise ValueError(f"figures.fig{fig}: options {missing} missing (the validated "
-                         "configuration holds them; defaults in config/schema.yaml)")
+    opts = check_slice(f"figures.fig{fig}", opts, required=BOOL_OPTIONS)
     for key, val in opts.items():
         if key not in OPTION_KEYS:
             raise ValueError(f"figures.fig{fig}.{key}: unknown option; expected one of "

@@ -97,7 +97,7 @@ def test_readings_are_checked_naming_the_key(root):
     bad["markov"]["readings"][TOOLBOX]["pd_gains"]["APA_l"]["KD"] = [[1.0, 0.0]]
     with pytest.raises(ConfigError, match=r"markov\.readings\.toolbox.*APA_l\.KD"):
         check_config(bad, root)
-    with pytest.raises(ValueError, match="cannot be overridden"):
+    with pytest.raises(ValueError, match=r"markov.readings.* only"):
         MR.resolve({**cfg["markov"], "readings": {"x": {"description": "d", "Ts": 0.01}}}, "x")
 
 

@@ -34,6 +34,7 @@ import numpy as np
 
 from replicate.arm import model
 from replicate.arm.partition import PARTITIONS
+from replicate.core.checks import check_slice
 from replicate.core.errors import ConfigError
 from replicate.core.vocabulary import (
     CONTROLLERS,
@@ -69,12 +70,7 @@ MJLS_KEYS = ("horizon_steps", "tail_steps", "initial_mode")
 
 
 def _need(section: dict, keys, where: str) -> dict:
-    if not isinstance(section, dict):
-        raise ConfigError(where, section, "a mapping")
-    missing = [k for k in keys if k not in section]
-    if missing:
-        raise ConfigError(where, section, f"has the keys {list(keys)}",
-                          f"missing {missing} (the validated configuration holds every key)")
+    check_slice(where, section, required=keys)
     return section
 
 

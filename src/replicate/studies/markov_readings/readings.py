@@ -34,6 +34,7 @@ import shlex
 from pathlib import Path
 
 from replicate.core import vocabulary as V
+from replicate.core.checks import check_slice
 
 __all__ = ["OVERRIDABLE", "NOT_SETTINGS", "reading_names", "default_reading",
            "other_readings", "resolve", "gains_file", "trajectory_file", "lmi_file",
@@ -75,10 +76,7 @@ def resolve(markov: dict, name: str) -> dict:
     out = {k: v for k, v in markov.items() if k not in NOT_SETTINGS}
     over = dict(markov["readings"][name])
     description = over.pop("description")
-    bad = sorted(set(over) - set(OVERRIDABLE))
-    if bad:
-        raise ValueError(f"markov.readings.{name}: keys {bad} cannot be overridden "
-                         f"(overridable: {list(OVERRIDABLE)})")
+    check_slice(f"markov.readings.{name}", over, allowed=OVERRIDABLE)  # overridable keys only
     out.update(over)
     out["reading"], out["description"] = name, description
     return out

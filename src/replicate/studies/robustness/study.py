@@ -48,6 +48,7 @@ import re
 
 import numpy as np
 
+from replicate.core.checks import check_slice
 from replicate.core.errors import ConfigError
 
 __all__ = [
@@ -83,9 +84,7 @@ MAIN_STUDY = "all"
 def item_section(rob: dict, keep) -> dict:
     """The ``robustness`` section with only the items ``keep`` as configured, every other
     item of :data:`ITEMS` switched off (``velocity``: the exact velocity)."""
-    unknown = [k for k in keep if k not in ITEMS]
-    if unknown:
-        raise ValueError(f"items {unknown}: expected items of {list(ITEMS)}")
+    check_slice("robustness.study.item_studies", dict.fromkeys(keep), allowed=ITEMS)
     out = copy.deepcopy(rob)
     for item in ITEMS:
         if item not in keep:
