@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from replicate.commands.common import existing_file, json_arg, parser, read_arm
+from replicate.core.checks import check_slice
 from replicate.core.vocabulary import CONTROLLERS
 
 __all__ = ["l2gain_design", "l2gain_mjls", "l2gain_table", "l2gain_figure"]
@@ -44,10 +45,8 @@ def l2gain_design(argv: list[str]) -> int:
     ap.add_argument("--json", required=True)
     ap.add_argument("--worst", required=True)
     args = ap.parse_args(argv)
-    cfg = json_arg(args.params, "--params")
-    for key in ("l2gain", "experiments", "simulation", "plant", "brakes", "seed"):
-        if key not in cfg:
-            raise ValueError(f"--params: key {key!r} missing")
+    cfg = check_slice("--params", json_arg(args.params, "--params"),
+                      required=("l2gain", "experiments", "simulation", "plant", "brakes", "seed"))
     p = check_params(cfg["l2gain"])
     arm = read_arm(args.arm)
     design = load_design(args.controller, args.phase, args.variant,
@@ -71,10 +70,7 @@ def l2gain_mjls(argv: list[str]) -> int:
     ap.add_argument("--json", required=True)
     ap.add_argument("--worst", required=True)
     args = ap.parse_args(argv)
-    cfg = json_arg(args.params, "--params")
-    for key in ("l2gain", "seed"):
-        if key not in cfg:
-            raise ValueError(f"--params: key {key!r} missing")
+    cfg = check_slice("--params", json_arg(args.params, "--params"), required=("l2gain", "seed"))
     p = check_params(cfg["l2gain"])
     if "mjls" not in p:
         raise ValueError("--params: l2gain.mjls missing")
