@@ -183,7 +183,8 @@ def _markov_run():
 
 def test_evaluate_claims_on_synthetic_runs():
     qf = (-20, 30, -30)
-    lagged = synthetic_run(t_end=6.0, qf_deg=qf, lag_deg=3.0)
+    # tracking error 10 exp(-t) deg: 1.35 deg at the disturbance (2 s), within 0.5 deg at 3.0 s
+    lagged = synthetic_run(t_end=6.0, qf_deg=qf, lag_deg=10.0)
     prompt = synthetic_run(t_end=6.0, qf_deg=qf)
     ctx = Context(trajectories={"fully_actuated/game_theory": lagged,
                                 "fully_actuated/quasi_lpv": prompt,
@@ -198,7 +199,8 @@ def test_evaluate_claims_on_synthetic_runs():
     assert via1.verdict == "supported" and not via1.problem
     assert [inp for inp, _, _ in via1.values] == ["fully_actuated/game_theory",
                                                   "fully_actuated/quasi_lpv"]
-    assert via1.values[0][1] > via1.values[1][1]
+    assert via1.values[0][1] == pytest.approx(math.log(20.0) - 2.0, abs=0.011)
+    assert via1.values[1][1] == 0.0  # the prompt run tracks its reference exactly
     assert via1.assumptions == ["A-CMP-3"]
     assert res["C-VIB-2"].verdict == "supported"  # 1.3 < 1.9
     assert [v for _, v, _ in res["C-VIB-2"].values] == pytest.approx([1.3, 1.9])
@@ -220,3 +222,189 @@ def test_evaluate_claims_not_evaluated_names_the_input():
     assert res["C-VIC-2"].verdict == "not evaluated"
     assert res["C-VIC-2"].problem.startswith("fault_brakes/quasi_lpv: ")
     assert "brake" in res["C-VIC-2"].problem
+
+
+# --------------------------------------------------------------------------------------
+# every claim can go either way: one run on which it holds, one on which it fails
+# --------------------------------------------------------------------------------------
+BRAKES = (("AAA", 0.0), ("brake", 2.5), ("APA_u", 3.5), ("APA_l", 5.0))
+UNDER = (("APA_u", 0.0), ("APA_l", 1.5))
+NO_BRAKES = (("AAA", 0.0), ("APA_u", 2.5))
+
+
+def _rejects(df, t0: float, amp_deg: float, decay_s: float):
+    """``df`` with a disturbance response ``amp e^{-(t - t0)/decay} sin(4 pi (t - t0))`` deg
+    added to every joint from ``t0`` on: its tracking error leaves 0.5 deg until about
+    ``t0 + decay ln(amp / 0.5)``."""
+    t = df["t"].to_numpy()
+    on = t >= t0 - 1e-9
+    resp = np.radians(amp_deg) * np.exp(-(t[on] - t0) / decay_s) * np.sin(4 * np.pi * (t[on] - t0))
+    for j in (1, 2, 3):
+        df.loc[on, f"q{j}"] += resp
+    return df
+
+
+def _ringing(decay: float):
+    """A brake-phase run whose joint-1 velocity rings as 30 e^{-decay t} cos(20 t) deg/s
+    (the other joints locked at rest): it subsides (10 % of the peak) at ln(10) / decay."""
+    df = synthetic_run(phases=BRAKES, tau_level=0.3)
+    t = df["t"].to_numpy()
+    kb = np.flatnonzero(df["phase"].to_numpy() == "brake")
+    tb = t[kb] - t[kb[0]]
+    for j in (1, 2, 3):
+        df.loc[kb, f"dq{j}"] = 0.0
+    df.loc[kb, "dq1"] = np.radians(30.0) * np.exp(-decay * tb) * np.cos(20 * tb)
+    return df
+
+
+def _restart(spike: bool):
+    """A brake-phase run with torque 0.3 N m; ``spike``: 0.9 N m in the 0.1 s after release."""
+    df = synthetic_run(phases=BRAKES, tau_level=0.3)
+    if spike:
+        t = df["t"].to_numpy()
+        df.loc[(t >= 3.5 - 1e-9) & (t < 3.6), "tau2"] = 0.9
+    return df
+
+
+def _stepped(phases, t_fault: float, step: float, Ts: float = 0.01, **kw):
+    """A run whose joint-1 torque steps by ``step`` N m at the fault."""
+    df = synthetic_run(Ts=Ts, phases=phases, tau_level=0.05, **kw)
+    df.loc[df["t"] >= t_fault - 1e-9, "tau1"] += step
+    return df
+
+
+def _markov(final_offset_deg=0.0, tau_level=0.05, jump=8, start=1, step=0.0):
+    df = synthetic_run(Ts=0.02, phases=(("AAA", 0.0), ("APA_u", 4.0), ("APA_l", 6.0)),
+                       tau_level=tau_level, final_offset_deg=final_offset_deg,
+                       mode=lambda t, ph: np.where(ph == "AAA", start, np.where(
+                           ph == "APA_u", start + jump, start + 16)).astype(float))
+    df.loc[df["t"] >= 4.0 - 1e-9, "tau1"] += step
+    return df
+
+
+def _via(gt, ql):
+    return {"fully_actuated/game_theory": gt, "fully_actuated/quasi_lpv": ql}
+
+
+def _fa(amp=3.0, decay=0.1):
+    return _rejects(synthetic_run(t_end=6.0, qf_deg=(-20, 30, -30), tau_level=0.2), 2.0, amp,
+                    decay)
+
+
+def _osc(tau_osc):
+    return synthetic_run(t_end=6.0, qf_deg=(-20, 30, -30), tau_osc=tau_osc)
+
+
+def _under(lag=0.0, osc=0.0):
+    return synthetic_run(t_end=8.0, phases=UNDER, lag_deg=lag, osc_deg=osc,
+                         osc_window=(0.0, 1.5))
+
+
+def _gains(ql, gt, phase):
+    return {f"quasi_lpv/{phase}": ({"gamma": ql}, {}), f"game_theory/{phase}": ({"gamma": gt}, {})}
+
+
+def _brk(ql, gt):
+    return {"fault_brakes/quasi_lpv": ql, "fault_brakes/game_theory": gt}
+
+
+def _nob(ql, gt):
+    return {"fault_no_brakes/quasi_lpv": ql, "fault_no_brakes/game_theory": gt}
+
+
+def _energy_runs(levels):
+    mk, ql, gt = levels
+    return {"markov_fault/markovian": _markov(tau_level=mk),
+            **_brk(synthetic_run(phases=BRAKES, tau_level=ql),
+                   synthetic_run(phases=BRAKES, tau_level=gt))}
+
+
+# claim id -> (trajectories, gains) on which it holds, and on which it fails
+TWO_SIDED = {
+    # game theory rejects the disturbance in ~0.9 s, quasi-LPV in ~0.18 s: both before the
+    # reference itself reaches qf (the floor 1.495 s of the old metric), and the reverse
+    "C-VIA-1": (lambda: (_via(_fa(decay=0.5), _fa(decay=0.1)), {}),
+                lambda: (_via(_fa(decay=0.1), _fa(decay=0.5)), {})),
+    "C-VIA-2": (lambda: ({"fully_actuated/quasi_lpv": _osc(0.05),
+                          "fully_actuated/game_theory": _osc(0.0)}, {}),
+                lambda: ({"fully_actuated/quasi_lpv": _osc(0.0),
+                          "fully_actuated/game_theory": _osc(0.05)}, {})),
+    "C-VIB-1": (lambda: ({"underactuated/quasi_lpv": _under(lag=1.0),
+                          "underactuated/game_theory": _under(lag=3.0)}, {}),
+                lambda: ({"underactuated/quasi_lpv": _under(lag=3.0),
+                          "underactuated/game_theory": _under(lag=1.0)}, {})),
+    "C-VIB-2": (lambda: ({}, _gains(1.3, 1.9, "APA_u")), lambda: ({}, _gains(2.0, 1.9, "APA_u"))),
+    "C-VIB-3": (lambda: ({}, _gains(1.3, 1.9, "APA_l")), lambda: ({}, _gains(1.9, 1.9, "APA_l"))),
+    "C-VIB-4": (lambda: ({"underactuated/game_theory": _under(osc=1.0),
+                          "underactuated/quasi_lpv": _under()}, {}),
+                lambda: ({"underactuated/game_theory": _under(),
+                          "underactuated/quasi_lpv": _under()}, {})),
+    "C-VIC-1": (lambda: (_nob(synthetic_run(phases=NO_BRAKES, final_offset_deg=5.0),
+                              synthetic_run(phases=NO_BRAKES, final_offset_deg=-4.0)), {}),
+                lambda: (_nob(synthetic_run(phases=NO_BRAKES),
+                              synthetic_run(phases=NO_BRAKES, final_offset_deg=-4.0)), {})),
+    "C-VIC-2": (lambda: (_brk(_ringing(1.5), _ringing(1.5)), {}),
+                lambda: (_brk(_ringing(1.5), _ringing(8.0)), {})),
+    "C-VIC-3": (lambda: (_brk(_restart(True), _restart(True)), {}),
+                lambda: (_brk(_restart(True), _restart(False)), {})),
+    "C-VIIC-1": (lambda: ({"markov_fault/markovian": _markov()}, {}),
+                 lambda: ({"markov_fault/markovian": _markov(final_offset_deg=3.0)}, {})),
+    "C-VIIC-2": (lambda: ({"markov_fault/markovian": _markov(step=0.4),
+                           **_nob(_stepped(NO_BRAKES, 2.5, 0.1), _stepped(NO_BRAKES, 2.5, 0.1))},
+                          {}),
+                 lambda: ({"markov_fault/markovian": _markov(step=0.1),
+                           **_nob(_stepped(NO_BRAKES, 2.5, 0.4), _stepped(NO_BRAKES, 2.5, 0.0))},
+                          {})),
+    "C-VIIC-3": (lambda: (_energy_runs((0.05, 0.3, 0.35)), {}),
+                 lambda: (_energy_runs((0.5, 0.3, 0.35)), {})),
+    "C-VIIC-4": (lambda: (_energy_runs((0.05, 0.3, 0.35)), {}),
+                 lambda: (_energy_runs((0.05, 0.4, 0.35)), {})),
+    "C-VIIC-5": (lambda: ({"markov_fault/markovian": _markov()}, {}),
+                 lambda: ({"markov_fault/markovian": _markov(jump=9)}, {})),
+    "C-VIIC-6": (lambda: ({"markov_fault/markovian": _markov()}, {}),
+                 lambda: ({"markov_fault/markovian": _markov(start=2)}, {})),
+}
+
+
+def test_every_claim_of_the_register_has_a_two_sided_test():
+    assert list(TWO_SIDED) == list(load_claims(REF)["id"])
+
+
+@pytest.mark.parametrize("cid", list(TWO_SIDED))
+def test_claim_metric_reaches_both_verdicts(cid):
+    """The claim, with its parameters of claims.csv, is supported on one plausible run and
+    not supported on another: no metric is stuck at one verdict (issue 23)."""
+    verdicts = []
+    for build in TWO_SIDED[cid]:
+        traj, gains = build()
+        (res,) = evaluate_claims(_claims(cid), Context(trajectories=traj, gains=gains))
+        assert not res.problem, res.problem
+        verdicts.append(res.verdict)
+    assert verdicts == ["supported", "not supported"]
+
+
+def test_via1_measures_disturbance_rejection_not_the_reference_reaching_qf():
+    """C-VIA-1 (A-CMP-3): the settling of |q - q^d| after 2 s. On two runs that both reject
+    the disturbance before the reference reaches qf, the old target (|q - qf|) gives both
+    runs the reference's own time to enter the band -- a tie, whatever the controllers do."""
+    slow, fast = _fa(decay=0.5), _fa(decay=0.1)
+    (cl,) = _claims("C-VIA-1")["params"]
+    assert cl["target"] == "qd"
+    p = {k: v for k, v in cl.items() if k != "verdict"}
+    t_slow, note = METRICS["settling_time"](slow, p)
+    t_fast, _ = METRICS["settling_time"](fast, p)
+    # 3 e^{-t/tau} <= 0.5 at tau ln 6 (the sine's zeros make it a little earlier)
+    assert 0.5 * math.log(6) - 0.25 < t_slow <= 0.5 * math.log(6) + 0.01
+    assert 0.1 * math.log(6) - 0.25 < t_fast <= 0.1 * math.log(6) + 0.01
+    assert "|q - qd|" in note
+    # the reference alone: a perfect tracker scores 0 on the new metric ...
+    perfect = synthetic_run(t_end=6.0, qf_deg=(-20, 30, -30))
+    assert METRICS["settling_time"](perfect, p)[0] == 0.0
+    # ... and the reference's own time on the old one, which both runs then share
+    old = {**p, "target": "qf", "qf_deg": [-20.0, 30.0, -30.0]}
+    floor = METRICS["settling_time"](perfect, old)[0]
+    assert floor > 1.0 and floor > t_slow
+    assert METRICS["settling_time"](slow, old)[0] == METRICS["settling_time"](fast, old)[0] \
+        == floor
+    with pytest.raises(ValueError, match="settling_time.target"):
+        METRICS["settling_time"](slow, {**p, "target": "q_final"})

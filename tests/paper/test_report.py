@@ -64,7 +64,8 @@ def write_inputs(tmp: Path, *, markov_gamma=10.0, with_q_lin=True) -> dict:
         ("fully_actuated", "quasi_lpv"): synthetic_run(
             t_end=6.0, qf_deg=(-20, 30, -30), dist=DIST["fully_actuated"], tau_osc=0.05),
         ("fully_actuated", "game_theory"): synthetic_run(
-            t_end=6.0, qf_deg=(-20, 30, -30), dist=DIST["fully_actuated"], lag_deg=3.0),
+            # tracking error 10 exp(-t) deg: outside 0.5 deg until 3.0 s (claim C-VIA-1)
+            t_end=6.0, qf_deg=(-20, 30, -30), dist=DIST["fully_actuated"], lag_deg=10.0),
         ("underactuated", "quasi_lpv"): synthetic_run(
             t_end=8.0, phases=(("APA_u", 0.0), ("APA_l", 1.5)), dist=DIST["underactuated"]),
         ("underactuated", "game_theory"): synthetic_run(
@@ -289,7 +290,7 @@ def test_report_verdicts_follow_the_numbers(tmp_path):
     assert "gamma is an input" in rows["G-VI-A-game_theory"] and "A-GT-1" in rows[
         "G-VI-A-game_theory"]
     assert "A-" not in rows["T1-m_kg-1"].split("| match |")[1]
-    # the synthetic game-theory run lags: it settles later (claim C-VIA-1 supported)
+    # the synthetic game-theory run lags: its tracking error settles later (C-VIA-1 supported)
     assert "| supported |" in rows["C-VIA-1"]
     assert "| supported |" in rows["C-VIB-4"]
     assert "| supported |" in rows["C-VIC-1"]

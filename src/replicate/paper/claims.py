@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from replicate.core.errors import ConfigError
 from replicate.paper.metrics import (
     brake_window,
     controlled_mask,
@@ -40,8 +41,8 @@ from replicate.paper.metrics import (
 )
 from replicate.paper.reference import load_reference, split_ids
 
-__all__ = ["METRICS", "VERDICT_KINDS", "Context", "ClaimResult", "verdict", "load_claims",
-           "merge_params", "evaluate_claims"]
+__all__ = ["METRICS", "VERDICT_KINDS", "SETTLING_TARGETS", "Context", "ClaimResult", "verdict",
+           "load_claims", "merge_params", "evaluate_claims"]
 
 
 def _joints(params, default=(1, 2, 3)) -> list[int]:
@@ -51,18 +52,35 @@ def _joints(params, default=(1, 2, 3)) -> list[int]:
     return [j - 1 for j in js]
 
 
+SETTLING_TARGETS = ("qd", "qf")
+"""Targets of the ``settling_time`` claim metric: the reference ``qd`` (tracking error) or the
+final set point ``qf`` (which the reference itself reaches only at its end, A-CMP-3)."""
+
+
 def _m_settling_time(df, p):
+    """Settling of ``max_j |e_j|`` into ``band_deg`` after ``t0`` (A-CMP-3).
+
+    ``target = "qd"``: ``e = q - q^d`` on the joints controlled in each phase (the
+    disturbance rejection of VI-A: a perfect tracker scores 0, whatever the reference);
+    ``target = "qf"``: ``e = q - qf_deg``, bounded below by the time the reference itself
+    needs to enter the band.
+    """
     t = df["t"].to_numpy(dtype=float)
     js = _joints(p)
     q = np.degrees(joint_columns(df, "q"))
-    if p.get("target", "qf") == "qf":
+    target = p.get("target", "qd")
+    if target not in SETTLING_TARGETS:
+        raise ConfigError("settling_time.target", target, f"one of {SETTLING_TARGETS}")
+    if target == "qf":
         if "qf_deg" not in p:
             raise ValueError("settling_time: params need qf_deg for target 'qf'")
         e = (q - np.asarray(p["qf_deg"], dtype=float))[:, js]
+        what = "|q - qf|"
     else:
         e = np.where(controlled_mask(df), q - np.degrees(joint_columns(df, "qd")), 0.0)[:, js]
+        what = "tracking error |q - qd|"
     val = settling_time(t, e, float(p["t0"]), float(p["band_deg"]))
-    return val, f"band {p['band_deg']} deg about {p.get('target', 'qf')}, from t0 = {p['t0']} s"
+    return val, f"{what} within {p['band_deg']} deg, from t0 = {p['t0']} s"
 
 
 def _m_torque_tv(df, p):
