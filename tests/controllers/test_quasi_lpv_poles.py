@@ -255,30 +255,37 @@ def test_xn_iteration_under_the_gain_bound_reaches_the_closed_form_gamma(n_joint
 # ------------------------------------------------------------------ the stored designs
 GAINS = ROOT / "results" / "gains" / "quasi_lpv"
 
-STORED_SLOWEST = {"AAA": (0.1133, 0.1599, 0.3337), "APA_u": (0.1604, 0.3829),
-                  "APA_l": (0.2279, 0.3248)}
-"""Slow closed-loop poles (rad/s, decay rates) at rest of the stored certified designs
+STORED_SLOWEST = {"AAA": 0.1133, "APA_u": 0.1604, "APA_l": 0.2279}
+"""Slowest closed-loop pole (rad/s, decay rate) at rest of the stored certified designs
 (``snakemake --cores 1 results/gains/quasi_lpv/<phase>.parquet``, SCHUR_IPM, config as
-committed): one per controlled joint pair's slow mode; the fast poles are 8.9-19 rad/s.
-Central controller at the same gamma (closed form): 0.577 (AAA, gamma 1.251), 0.526 (APA_u,
-1.181), 0.393 (APA_l, 1.058) -- the stored loops are 1.7-5 times slower (issue 23)."""
+committed). The other slow poles, one per controlled joint, are not pinned: AAA 0.1599 /
+0.3337, APA_u 0.3829, APA_l 0.3248 in the workflow's files, which Snakemake makes with one
+BLAS thread (it sets ``OMP_NUM_THREADS`` etc. to the job's threads); the same command with
+two BLAS threads gives AAA 0.1134 / 0.1675 / 0.3334 (the issue's -0.113, -0.168, -0.334)
+with the same gamma to 1e-8. The second slow pole moves by 4.7 % with the floating-point
+path of the solve, the slowest by 0.14 %. (With one thread the command reproduces the stored
+file bit for bit.) The fast poles are 8.9-19 rad/s. Central controller at the same gamma
+(closed form): 0.577 (AAA, gamma 1.251), 0.526 (APA_u, 1.181), 0.393 (APA_l, 1.058): the
+stored loops are 1.7-5 times slower (issue 23)."""
 
 STORED_RTOL = 0.03
 """Tolerance of the pin, derived from what moves the slow pole. It is not fixed by gamma: the
 centring step (A-QLPV-9) picks one ``X`` inside the feasible set at the backed-off level,
 and which one moves the slow pole while gamma stays put. Measured in issue 23 (``design``
 from the committed config with one setting changed; slowest pole, APA_l / APA_u, stored
-0.22789 / 0.16043, reproduced exactly by the unchanged config):
+0.22789 / 0.16043, reproduced to five digits by the unchanged config):
 
 * numerical settings of the same design -- ``xn_rtol`` 1e-3 instead of 1e-4, ``lmi_margin``
-  1e-6 instead of 1e-7: 0.22789 / 0.16044, at most 1e-4 relative;
+  1e-6 instead of 1e-7: 0.22789 / 0.16044, at most 1e-4 relative; two BLAS threads instead
+  of one (AAA, :data:`STORED_SLOWEST`): 0.14 %;
 * changes of the design -- solver CLARABEL instead of SCHUR_IPM (same gamma): 0.2101 /
   0.1550 (-7.8 % / -3.4 %); back-off 0.005 instead of 0.01: 0.2032 / 0.1436 (-11 %);
   back-off 0.02: 0.2826 / 0.1882 (+24 % / +17 %).
 
-3 % lies between the two groups: 300 times the numerical spread, below the smallest design
-change measured (3.4 %). A rebuild of the same design passes; a different design fails and
-is re-pinned deliberately (AAA was not varied: its design takes minutes per run)."""
+3 % lies between the two groups: 20 times the largest numerical spread, below the smallest
+design change measured (3.4 %). A rebuild of the same design passes; a different design
+fails and is re-pinned deliberately (AAA was not varied: its design takes minutes per
+run)."""
 
 
 def _K_at_rest(ctrl) -> np.ndarray:
@@ -293,7 +300,7 @@ def _check_pinned(ctrl, phase: str) -> None:
     ev = np.linalg.eigvals(A - B @ _K_at_rest(ctrl))
     assert np.all(ev.real < 0) and np.abs(ev.imag).max() < 1e-9
     decay = np.sort(-ev.real)
-    np.testing.assert_allclose(decay[:na], STORED_SLOWEST[phase], rtol=STORED_RTOL)
+    assert decay[0] == pytest.approx(STORED_SLOWEST[phase], rel=STORED_RTOL)
     assert decay[na:].min() > 8.0  # the fast poles, near ||K|| <= k_max = 20
     # slower than the central controller at the design's own gamma (closed form)
     assert decay[0] < slow_pole(ctrl.gamma)
@@ -301,8 +308,8 @@ def _check_pinned(ctrl, phase: str) -> None:
 
 @pytest.mark.parametrize("phase", list(STORED_SLOWEST))
 def test_stored_designs_slowest_pole_at_rest(phase):
-    """The loop A(0) - B K(0) of the stored design at rest (dq = 0, rho = 0): its slow poles
-    are the pinned ones (the issue measured -0.113, -0.168, -0.334 for AAA), all real."""
+    """The loop A(0) - B K(0) of the stored design at rest (dq = 0, rho = 0): all poles real
+    and stable, the slowest the pinned one (the issue measured -0.113 for AAA)."""
     path = GAINS / f"{phase}.parquet"
     if not path.exists():
         pytest.skip(f"{path.relative_to(ROOT)} not built (snakemake --cores 1 "
