@@ -22,6 +22,7 @@ from replicate.core.vocabulary import CONTROLLERS, PHASES
 from replicate.paper import experiments
 from replicate.simulation.batch import _done, _quintic
 from replicate.simulation.batch_controllers import batched, markov_workspace
+from replicate.simulation.lock import LockRule
 from replicate.simulation.simulate import AfterDuration, AtTime, JointSettled, ReferenceSample
 from tests.batch_gains import batch_gains, gains_of  # noqa: F401 (fixture)
 
@@ -93,7 +94,8 @@ def test_batched_end_conditions_equal_the_single_ones():
     q, dq = rng.normal(0.3, 0.05, (64, 3)), rng.normal(0.0, 0.1, (64, 3))
     t_start = rng.uniform(0.0, 2.0, 64)
     conds = [AtTime(1.0), AfterDuration(0.7),
-             JointSettled(joint=1, target=0.3, pos_tol=0.02, vel_tol=0.08, min_duration=0.5)]
+             JointSettled(joint=1, target=0.3, rule=LockRule(pos_tol=0.02, vel_tol=0.08),
+                          min_duration=0.5)]
     for until in conds:
         for t in (0.9, 1.0, 1.5, 2.5):
             got = _done(until, t, t_start, q, dq)

@@ -9,6 +9,7 @@ import pytest
 
 from replicate.arm import model
 from replicate.arm.trajectory import Quintic
+from replicate.simulation.lock import LockRule
 from replicate.simulation.simulate import (
     AfterDuration,
     AtTime,
@@ -113,7 +114,8 @@ def test_phase_switch_on_settling_and_replanning():
     sim = Simulation(
         phases=[
             Phase("one", pd, reference=Replan(target, [1.0, 1.0, 1.0]),
-                  until=JointSettled(1, float(target[1]), np.radians(0.5), np.radians(2), 1.0)),
+                  until=JointSettled(1, float(target[1]),
+                                     LockRule(np.radians(0.5), np.radians(2)), 1.0)),
             Phase("two", pd, reference=Replan(np.radians([20, 20, 20]), [1, 1, 1], hold=(1,)),
                   locked=(1,), until=AfterDuration(0.5)),
             Phase("three", pd),

@@ -1,16 +1,18 @@
 """The arm's model over a batch of states: M, C and the reduced dynamics (nominal model).
 
 The batched controllers (:mod:`replicate.simulation.batch_controllers`) evaluate the nominal model
-of Table I at the states of N plants at once. These functions are the vectorized mirrors of
-:func:`replicate.arm.model.inertia`, :func:`replicate.arm.model.coriolis` and
-:func:`replicate.arm.partition.reduced_dynamics`, written expression by expression in the same
-order (``tests/simulation/test_batch_controllers.py`` checks them against the originals sample by
-sample). A state batch has the plant as its leading axis: ``q`` and ``dq`` are (S, 3).
+of Table I at the states of N plants at once. M and C are the dynamics kernel
+(:mod:`replicate.arm.kernel`, the same expressions as :func:`replicate.arm.model.inertia`
+and :func:`replicate.arm.model.coriolis`) on arrays; :func:`reduced_dynamics` is the
+vectorized mirror of :func:`replicate.arm.partition.reduced_dynamics`, written expression
+by expression in the same order (``tests/simulation/test_batch_controllers.py`` checks them
+against the originals sample by sample). A state batch has the plant as its leading axis:
+``q`` and ``dq`` are (S, 3).
 
 Examples
 --------
 >>> import numpy as np
->>> from replicate.arm import model
+>>> from replicate.arm import kernel, model
 >>> q = np.array([[0.0, 0.3, -0.2], [0.1, -0.5, 0.7]])
 >>> M = inertia(q, model.nominal_parameters())
 >>> M.shape, bool(np.allclose(M[1], model.inertia(q[1])))
@@ -23,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from replicate.arm import model
+from replicate.arm import kernel, model
 from replicate.arm.partition import Partition
 
 __all__ = ["inertia", "coriolis", "matvec", "BatchReduced", "reduced_dynamics", "solve"]
@@ -31,33 +33,8 @@ __all__ = ["inertia", "coriolis", "matvec", "BatchReduced", "reduced_dynamics", 
 
 def inertia(q: np.ndarray, p: model.ArmParameters) -> np.ndarray:
     """M(q) of :func:`replicate.arm.model.inertia` at each row of ``q`` (S, 3) -> (S, 3, 3)."""
-    m1, m2, m3 = p.m
-    i1, i2, i3 = p.I
-    l1, l2 = p.L[0], p.L[1]
-    c1, c2, c3 = p.lc
-    cos2 = np.cos(q[:, 1])
-    cos3 = np.cos(q[:, 2])
-    cos23 = np.cos(q[:, 1] + q[:, 2])
-    m33 = i3 + m3 * c3 * c3
-    m23 = i3 + m3 * (c3 * c3 + l2 * c3 * cos3)
-    m22 = i2 + i3 + m2 * c2 * c2 + m3 * (l2 * l2 + c3 * c3 + 2 * l2 * c3 * cos3)
-    m13 = i3 + m3 * (c3 * c3 + l1 * c3 * cos23 + l2 * c3 * cos3)
-    m12 = (
-        m2 * (c2 * c2 + l1 * c2 * cos2)  # eq. (A) corrected (A-MODEL-1)
-        + m3 * (l2 * l2 + l1 * l2 * cos2)
-        + m3 * (c3 * c3 + l1 * c3 * cos23 + 2 * l2 * c3 * cos3)
-        + i2
-        + i3
-    )
-    m11 = (
-        m1 * c1 * c1
-        + m2 * (l1 * l1 + c2 * c2 + 2 * l1 * c2 * cos2)
-        + m3 * (l1 * l1 + l2 * l2 + c3 * c3 + 2 * l1 * l2 * cos2 + 2 * l2 * c3 * cos3)
-        + 2 * m3 * l1 * c3 * cos23
-        + i1
-        + i2
-        + i3
-    )
+    m11, m12, m13, m22, m23, m33 = kernel.inertia_entries(
+        np.cos(q[:, 1]), np.cos(q[:, 2]), np.cos(q[:, 1] + q[:, 2]), p.row)
     M = np.empty((q.shape[0], 3, 3))
     M[:, 0, 0], M[:, 0, 1], M[:, 0, 2] = m11, m12, m13
     M[:, 1, 0], M[:, 1, 1], M[:, 1, 2] = m12, m22, m23
@@ -67,25 +44,11 @@ def inertia(q: np.ndarray, p: model.ArmParameters) -> np.ndarray:
 
 def coriolis(q: np.ndarray, dq: np.ndarray, p: model.ArmParameters) -> np.ndarray:
     """C(q, dq) of :func:`replicate.arm.model.coriolis` at each row -> (S, 3, 3)."""
-    m2, m3 = p.m[1], p.m[2]
-    l1, l2 = p.L[0], p.L[1]
-    c2, c3 = p.lc[1], p.lc[2]
-    s2 = np.sin(q[:, 1])
-    s3 = np.sin(q[:, 2])
-    s23 = np.sin(q[:, 1] + q[:, 2])
-    d1, d2, d3 = dq[:, 0], dq[:, 1], dq[:, 2]
-    a = m2 * l1 * c2 * s2 + m3 * l1 * l2 * s2 + m3 * l1 * c3 * s23
-    b = m3 * l1 * c3 * s23 + m3 * l2 * c3 * s3
-    c = m3 * l2 * c3 * s3
+    a, b, c = kernel.coriolis_coefficients(np.sin(q[:, 1]), np.sin(q[:, 2]),
+                                           np.sin(q[:, 1] + q[:, 2]), p.row)
     C = np.empty((q.shape[0], 3, 3))
-    C[:, 0, 0] = -(a * d2 + b * d3)
-    C[:, 0, 1] = -(a * (d1 + d2) + b * d3)
-    C[:, 0, 2] = -b * (d1 + d2 + d3)
-    C[:, 1, 0] = a * d1 - c * d3
-    C[:, 1, 1] = -c * d3
-    C[:, 1, 2] = -c * (d1 + d2 + d3)
-    C[:, 2, 0] = b * d1 + c * d2  # C31: dq2 (A-MODEL-3)
-    C[:, 2, 1] = c * (d1 + d2)
+    (C[:, 0, 0], C[:, 0, 1], C[:, 0, 2], C[:, 1, 0], C[:, 1, 1], C[:, 1, 2], C[:, 2, 0],
+     C[:, 2, 1]) = kernel.coriolis_entries(a, b, c, dq[:, 0], dq[:, 1], dq[:, 2])
     C[:, 2, 2] = 0.0
     return C
 

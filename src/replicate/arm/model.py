@@ -31,10 +31,12 @@ import csv
 import math
 import os
 from dataclasses import dataclass, replace
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from replicate.arm import kernel
 
 __all__ = [
     "ArmParameters",
@@ -79,6 +81,12 @@ class ArmParameters:
     L: tuple[float, float, float]
     lc: tuple[float, float, float]
     F: tuple[float, float, float]
+
+    @cached_property
+    def row(self) -> tuple[float, ...]:
+        """The parameters as a :data:`replicate.arm.kernel.PARAMETER_ROW` (m, I, L1, L2, lc,
+        F), the form the dynamics kernel reads."""
+        return (*self.m, *self.I, self.L[0], self.L[1], *self.lc, *self.F)
 
     def __post_init__(self) -> None:
         for key in ("m", "I", "L", "lc", "F"):
@@ -221,34 +229,8 @@ def inertia(q, params: ArmParameters | None = None) -> np.ndarray:
     ndarray, shape (3, 3)
         Symmetric positive definite inertia matrix in kg m^2.
     """
-    p = _p(params)
-    m1, m2, m3 = p.m
-    i1, i2, i3 = p.I
-    l1, l2 = p.L[0], p.L[1]
-    c1, c2, c3 = p.lc
-    cos2 = math.cos(q[1])
-    cos3 = math.cos(q[2])
-    cos23 = math.cos(q[1] + q[2])
-    m33 = i3 + m3 * c3 * c3
-    m23 = i3 + m3 * (c3 * c3 + l2 * c3 * cos3)
-    m22 = i2 + i3 + m2 * c2 * c2 + m3 * (l2 * l2 + c3 * c3 + 2 * l2 * c3 * cos3)
-    m13 = i3 + m3 * (c3 * c3 + l1 * c3 * cos23 + l2 * c3 * cos3)
-    m12 = (
-        m2 * (c2 * c2 + l1 * c2 * cos2)  # eq. (A) corrected: the Appendix prints 2 l1 lc2
-        + m3 * (l2 * l2 + l1 * l2 * cos2)
-        + m3 * (c3 * c3 + l1 * c3 * cos23 + 2 * l2 * c3 * cos3)
-        + i2
-        + i3
-    )
-    m11 = (
-        m1 * c1 * c1
-        + m2 * (l1 * l1 + c2 * c2 + 2 * l1 * c2 * cos2)
-        + m3 * (l1 * l1 + l2 * l2 + c3 * c3 + 2 * l1 * l2 * cos2 + 2 * l2 * c3 * cos3)
-        + 2 * m3 * l1 * c3 * cos23
-        + i1
-        + i2
-        + i3
-    )
+    m11, m12, m13, m22, m23, m33 = kernel.inertia_entries(
+        math.cos(q[1]), math.cos(q[2]), math.cos(q[1] + q[2]), _p(params).row)
     return np.array([[m11, m12, m13], [m12, m22, m23], [m13, m23, m33]])
 
 
@@ -311,24 +293,11 @@ def coriolis(q, dq, params: ArmParameters | None = None) -> np.ndarray:
     >>> float(C[2, 2])
     0.0
     """
-    p = _p(params)
-    m2, m3 = p.m[1], p.m[2]
-    l1, l2 = p.L[0], p.L[1]
-    c2, c3 = p.lc[1], p.lc[2]
-    s2 = math.sin(q[1])
-    s3 = math.sin(q[2])
-    s23 = math.sin(q[1] + q[2])
-    d1, d2, d3 = float(dq[0]), float(dq[1]), float(dq[2])
-    a = m2 * l1 * c2 * s2 + m3 * l1 * l2 * s2 + m3 * l1 * c3 * s23
-    b = m3 * l1 * c3 * s23 + m3 * l2 * c3 * s3
-    c = m3 * l2 * c3 * s3
-    return np.array(
-        [
-            [-(a * d2 + b * d3), -(a * (d1 + d2) + b * d3), -b * (d1 + d2 + d3)],
-            [a * d1 - c * d3, -c * d3, -c * (d1 + d2 + d3)],
-            [b * d1 + c * d2, c * (d1 + d2), 0.0],  # C31: dq2, not the printed dq3
-        ]
-    )
+    a, b, c = kernel.coriolis_coefficients(math.sin(q[1]), math.sin(q[2]),
+                                           math.sin(q[1] + q[2]), _p(params).row)
+    c11, c12, c13, c21, c22, c23, c31, c32 = kernel.coriolis_entries(
+        a, b, c, float(dq[0]), float(dq[1]), float(dq[2]))
+    return np.array([[c11, c12, c13], [c21, c22, c23], [c31, c32, 0.0]])
 
 
 def friction(dq, params: ArmParameters | None = None) -> np.ndarray:
@@ -355,49 +324,16 @@ def inverse_dynamics(q, dq, ddq, params: ArmParameters | None = None) -> np.ndar
 def forward_dynamics(q, dq, tau, params: ArmParameters | None = None) -> np.ndarray:
     """Joint accelerations ``M^-1 (tau - C dq - F - G)`` of the free (unbraked) arm.
 
-    Written with scalar arithmetic and a cofactor solve of the symmetric 3x3 system: the
-    simulator calls it tens of thousands of times per run. It agrees with
+    The kernel :func:`replicate.arm.kernel.accelerations` (scalar arithmetic and a cofactor
+    solve of the symmetric 3x3 system; the simulator calls it tens of thousands of times per
+    run) at one state. It agrees with
     ``np.linalg.solve(inertia(q), tau - coriolis(q, dq) @ dq - friction(dq))`` (tested).
     """
-    p = _p(params)
-    m1, m2, m3 = p.m
-    i1, i2, i3 = p.I
-    l1, l2 = p.L[0], p.L[1]
-    c1, c2, c3 = p.lc
     q2, q3 = float(q[1]), float(q[2])
-    d1, d2, d3 = float(dq[0]), float(dq[1]), float(dq[2])
-    cos2, cos3, cos23 = math.cos(q2), math.cos(q3), math.cos(q2 + q3)
-    s2, s3, s23 = math.sin(q2), math.sin(q3), math.sin(q2 + q3)
-    # M(q), as in inertia()
-    f = i3 + m3 * c3 * c3
-    e = f + m3 * l2 * c3 * cos3
-    d = i2 + i3 + m2 * c2 * c2 + m3 * (l2 * l2 + c3 * c3 + 2 * l2 * c3 * cos3)
-    cc = f + m3 * (l1 * c3 * cos23 + l2 * c3 * cos3)
-    b = (m2 * (c2 * c2 + l1 * c2 * cos2) + m3 * (l2 * l2 + l1 * l2 * cos2)
-         + m3 * (c3 * c3 + l1 * c3 * cos23 + 2 * l2 * c3 * cos3) + i2 + i3)
-    a = (m1 * c1 * c1 + m2 * (l1 * l1 + c2 * c2 + 2 * l1 * c2 * cos2)
-         + m3 * (l1 * l1 + l2 * l2 + c3 * c3 + 2 * l1 * l2 * cos2 + 2 * l2 * c3 * cos3)
-         + 2 * m3 * l1 * c3 * cos23 + i1 + i2 + i3)
-    # C(q, dq) dq, as in coriolis()
-    ha = m2 * l1 * c2 * s2 + m3 * l1 * l2 * s2 + m3 * l1 * c3 * s23
-    hb = m3 * l1 * c3 * s23 + m3 * l2 * c3 * s3
-    hc = m3 * l2 * c3 * s3
-    dsum = d1 + d2 + d3
-    cq1 = -(ha * d2 + hb * d3) * d1 - (ha * (d1 + d2) + hb * d3) * d2 - hb * dsum * d3
-    cq2 = (ha * d1 - hc * d3) * d1 - hc * d3 * d2 - hc * dsum * d3
-    cq3 = (hb * d1 + hc * d2) * d1 + hc * (d1 + d2) * d2
-    F = p.F
-    r1 = float(tau[0]) - cq1 - F[0] * d1
-    r2 = float(tau[1]) - cq2 - F[1] * d2
-    r3 = float(tau[2]) - cq3 - F[2] * d3  # G = 0
-    k11, k12, k13 = d * f - e * e, cc * e - b * f, b * e - cc * d
-    k22, k23, k33 = a * f - cc * cc, b * cc - a * e, a * d - b * b
-    det = a * k11 + b * k12 + cc * k13
-    return np.array([
-        (k11 * r1 + k12 * r2 + k13 * r3) / det,
-        (k12 * r1 + k22 * r2 + k23 * r3) / det,
-        (k13 * r1 + k23 * r2 + k33 * r3) / det,
-    ])
+    return np.array(kernel.accelerations(
+        math.cos(q2), math.cos(q3), math.cos(q2 + q3), math.sin(q2), math.sin(q3),
+        math.sin(q2 + q3), float(dq[0]), float(dq[1]), float(dq[2]), float(tau[0]),
+        float(tau[1]), float(tau[2]), _p(params).row))
 
 
 def kinetic_energy(q, dq, params: ArmParameters | None = None) -> float:

@@ -33,19 +33,20 @@ from collections.abc import Callable
 
 import numpy as np
 
+from replicate.arm.fault_partition import GENERAL_PARTITIONS
+from replicate.arm.faults import FAULT_PHASES
 from replicate.arm.model import ArmParameters
 from replicate.arm.plant import plant_parameters
 from replicate.arm.trajectory import Quintic
 from replicate.core.vocabulary import (
     AAA,
-    APA_L,
-    APA_U,
     BRAKE_PHASE,
     CONTROLLER_MODULES,
     EXPERIMENTS,
     RUNS,
 )
 from replicate.paper.metrics import disturbance_ratio
+from replicate.simulation.lock import LockRule
 from replicate.simulation.simulate import (
     AfterDuration,
     AtTime,
@@ -60,7 +61,7 @@ from replicate.simulation.simulate import (
 )
 
 __all__ = ["build_simulation", "controller_factory", "disturbance", "disturbance_ratios",
-           "run_experiment"]
+           "fault_phases", "run_experiment"]
 
 TIME_BASES = ("absolute", "shifted")
 """The two readings of the disturbance's time base (A-EXP-1)."""
@@ -82,60 +83,72 @@ def disturbance(d: dict, time_base: str | None = None) -> Disturbance:
     )
 
 
-def _settled(exp: dict, qf: np.ndarray, min_duration: float) -> JointSettled:
-    # A-EXP-3: the passive joint 2 "has reached the set point"
-    return JointSettled(
-        joint=1,
-        target=float(qf[1]),
-        pos_tol=math.radians(exp["settle_tol_deg"]),
-        vel_tol=math.radians(exp["settle_tol_deg_s"]),
-        min_duration=min_duration,
-    )
+def _settled(exp: dict, qf: np.ndarray, joint0: int, min_duration: float) -> JointSettled:
+    # A-EXP-3: the passive joint "has reached the set point" (simulation.lock)
+    return JointSettled(joint=joint0, target=float(qf[joint0]),
+                        rule=LockRule.from_experiment(exp), min_duration=min_duration)
 
 
-def _apa_phases(exp: dict, qf: np.ndarray, ctrl, replan_first: bool, first_ref=None,
-                t_start: float = 0.0):
-    """Phases APA_u (q_c = [q2, q3]) then APA_l (q_c = [q1, q3], joint 2 locked).
+def _replan(qf, durations, phase: str) -> Replan:
+    """A new quintic for ``phase``: its q_c get ``durations`` in order, the other joint is
+    held (and takes the first duration), as the paper's (T, T, T') for APA."""
+    part = GENERAL_PARTITIONS[phase]
+    dur = [float(durations[0])] * 3
+    for k, j in enumerate(part.controlled):
+        dur[j] = float(durations[k])
+    hold = tuple(j for j in range(3) if j not in part.controlled)
+    return Replan(target=qf, durations=tuple(dur), hold=hold)
 
-    APA_u lasts at least until its reference has arrived (A-EXP-3): ``T1`` for a new
-    quintic, or the rest of the running reference ``first_ref`` after ``t_start``.
+
+def _passive_phases(exp: dict, qf: np.ndarray, ctrl, joint: int, first_ref=None,
+                    t_start: float = 0.0) -> list[Phase]:
+    """The passive ``joint`` (1-based) unlocked, then locked: APA_u (q_c = [q2, q3]) then
+    APA_l (q_c = [q1, q3], joint 2 locked) for joint 2, as Section III orders them.
+
+    The unlocked phase lasts at least until its reference has arrived (A-EXP-3): ``T1``
+    for a new quintic, or the rest of the running reference ``first_ref`` after
+    ``t_start``. The locked phase replans to ``qf`` with ``T2``.
     """
+    unl, lck = FAULT_PHASES[joint]
+    j0 = joint - 1
     T1, T2 = exp["phase1_durations_s"], exp["phase2_durations_s"]
-    if replan_first:
-        ref1 = Replan(target=qf, durations=(T1[0], T1[0], T1[1]), hold=(0,))
-        min1 = max(T1)
+    if first_ref is None:
+        ref1, min1 = _replan(qf, T1, unl), max(T1)
     else:
         ref1, min1 = first_ref, max(0.0, first_ref.trajectory.end_time - t_start)
-    ref2 = Replan(target=qf, durations=(T2[0], T2[0], T2[1]), hold=(1,))
     return [
-        Phase(APA_U, ctrl(APA_U), reference=ref1, until=_settled(exp, qf, min1)),
-        Phase(APA_L, ctrl(APA_L), reference=ref2, locked=(1,)),
+        Phase(unl, ctrl(unl), reference=ref1, until=_settled(exp, qf, j0, min1)),
+        Phase(lck, ctrl(lck), reference=_replan(qf, T2, lck), locked=(j0,)),
     ]
 
 
-def _fault_phases(name: str, exp: dict, q0, qf, ctrl) -> tuple[list[Phase], tuple]:
-    """AAA until the fault of joint 2, then the experiment's reconfiguration."""
+def fault_phases(name: str, exp: dict, q0, qf, ctrl, joint: int) -> list[Phase]:
+    """The phases of fault experiment ``name`` with a fault of ``joint`` (1-based): AAA
+    until the fault, then the experiment's reconfiguration (joint 2: the paper's runs).
+
+    ``fault_no_brakes``: the unlocked controller takes over the running reference
+    (A-EXP-4); ``fault_brakes``: all joints locked for ``t_f`` first, then new quintics;
+    ``markov_fault``: the Markov chain keeps the reference (Section VII-C).
+    """
+    unl, lck = FAULT_PHASES[joint]
     t_fault = float(exp["fault_time_s"])
     ref = FixedReference(Quintic(q0, qf, exp["durations_s"]))
     aaa = Phase(AAA, ctrl(AAA), reference=ref, until=AtTime(t_fault))
-    faults = (Fault(joint=int(exp["fault_joint"]) - 1, time=t_fault),)
     if name == "fault_no_brakes":
-        # A-EXP-4: the APA_u controller takes over the running reference
-        return [aaa, *_apa_phases(exp, qf, ctrl, replan_first=False, first_ref=ref,
-                                  t_start=t_fault)], faults
+        return [aaa, *_passive_phases(exp, qf, ctrl, joint, first_ref=ref, t_start=t_fault)]
     if name == "fault_brakes":
         brake = Phase(BRAKE_PHASE, None, locked=(0, 1, 2),
                       until=AfterDuration(exp["brake_time_s"]))
-        return [aaa, brake, *_apa_phases(exp, qf, ctrl, replan_first=True)], faults
-    # markov_fault: the Markov chain keeps the reference (Section VII-C)
-    return [aaa,
-            Phase(APA_U, ctrl(APA_U), reference=ref,
-                  until=_settled(exp, qf, max(0.0, ref.trajectory.end_time - t_fault))),
-            Phase(APA_L, ctrl(APA_L), reference=ref, locked=(1,))], faults
+        return [aaa, brake, *_passive_phases(exp, qf, ctrl, joint)]
+    if name != "markov_fault":
+        raise ValueError(f"experiment = {name!r}: not a fault experiment")
+    rest = max(0.0, ref.trajectory.end_time - t_fault)
+    return [aaa, Phase(unl, ctrl(unl), reference=ref, until=_settled(exp, qf, joint - 1, rest)),
+            Phase(lck, ctrl(lck), reference=ref, locked=(joint - 1,))]
 
 
 def build_simulation(name: str, cfg: dict, ctrl: Callable[[str], object],
-                     arm: ArmParameters) -> Simulation:
+                     arm: ArmParameters, *, fault_joint: int | None = None) -> Simulation:
     """Build the simulation of experiment ``name``.
 
     Parameters
@@ -150,6 +163,9 @@ def build_simulation(name: str, cfg: dict, ctrl: Callable[[str], object],
     arm : ArmParameters
         Table I, the controllers' nominal model; the true plant is ``arm`` perturbed by
         the ``plant`` section (:func:`replicate.arm.plant.plant_parameters`).
+    fault_joint : int, optional
+        The faulty joint (1-based) of a fault experiment; default the experiment's
+        ``fault_joint`` (2, the paper's). The general-fault study sets it.
     """
     if name not in EXPERIMENTS:
         raise ValueError(f"experiment = {name!r}: expected one of {', '.join(EXPERIMENTS)}")
@@ -169,11 +185,15 @@ def build_simulation(name: str, cfg: dict, ctrl: Callable[[str], object],
         return Simulation(phases=[Phase(AAA, ctrl(AAA), reference=ref)], configuration="AAA",
                           disturbance=disturbance(exp["disturbance"]), **common)
     if name == "underactuated":
-        return Simulation(phases=_apa_phases(exp, qf, ctrl, replan_first=True),
+        return Simulation(phases=_passive_phases(exp, qf, ctrl, 2),
                           configuration="APA", disturbance=disturbance(exp["disturbance"]),
                           **common)
-    phases, faults = _fault_phases(name, exp, q0, qf, ctrl)
-    return Simulation(phases=phases, configuration="AAA", faults=faults, **common)
+    joint = int(exp["fault_joint"]) if fault_joint is None else int(fault_joint)
+    if joint not in FAULT_PHASES:
+        raise ValueError(f"fault_joint = {joint!r}: expected one of {list(FAULT_PHASES)}")
+    faults = (Fault(joint=joint - 1, time=float(exp["fault_time_s"])),)
+    return Simulation(phases=fault_phases(name, exp, q0, qf, ctrl, joint),
+                      configuration="AAA", faults=faults, **common)
 
 
 def controller_factory(controller: str, gains: dict[str, str],

@@ -201,9 +201,8 @@ def _done(until, t: float, t_start: np.ndarray, q: np.ndarray, dq: np.ndarray) -
         return t - t_start >= until.duration - 1e-9
     if isinstance(until, JointSettled):
         j = until.joint
-        return ((t - t_start >= until.min_duration - 1e-9)
-                & (np.abs(q[:, j] - until.target) <= until.pos_tol)
-                & (np.abs(dq[:, j]) <= until.vel_tol))
+        return until.rule.reached(t - t_start, until.min_duration, q[:, j] - until.target,
+                                  dq[:, j])
     raise TypeError(f"end condition {type(until).__name__}: not supported by the batch")
 
 

@@ -3,9 +3,10 @@
 N plants, each with its own parameters (:class:`replicate.arm.plant.PlantBatch`), are integrated
 over one sampling period with the torque held (zero-order hold), by classical RK4 with
 ``substeps`` steps, exactly as :class:`replicate.simulation.simulate.Simulation` integrates one
-plant: the same forward dynamics (:func:`replicate.arm.model.forward_dynamics`, written out in the
-same order), the external disturbance, the brake spring-damper (A-SIM-3) and, new here, the
-smooth Coulomb friction ``Fc_j tanh(dq_j / v_s)`` (A-ROB-3).
+plant: the same forward dynamics (the kernel :func:`replicate.arm.kernel.accelerations`, as
+:func:`replicate.arm.model.forward_dynamics`), the external disturbance, the brake
+spring-damper (A-SIM-3) and, new here, the smooth Coulomb friction ``Fc_j tanh(dq_j / v_s)``
+(A-ROB-3).
 
 The right-hand side is written once, for scalars *or* arrays (:func:`_rhs`), and runs in
 one of two engines:
@@ -41,13 +42,14 @@ except ImportError:  # pragma: no cover - numba is a declared dependency
     def register_jitable(fn):
         return fn
 
+from replicate.arm.kernel import PARAMETER_ROW, accelerations
+
 __all__ = ["ENGINES", "PARAMETER_LAYOUT", "LOCK_LAYOUT", "parameter_rows", "integrate",
            "default_engine"]
 
 ENGINES = ("numba", "numpy")
 
-PARAMETER_LAYOUT = ("m1", "m2", "m3", "I1", "I2", "I3", "L1", "L2", "lc1", "lc2", "lc3",
-                    "F1", "F2", "F3", "Fc1", "Fc2", "Fc3", "v_s")
+PARAMETER_LAYOUT = PARAMETER_ROW + ("Fc1", "Fc2", "Fc3", "v_s")
 """The columns of a parameter row (SI units; ``v_s`` the Coulomb smoothing, rad/s)."""
 
 LOCK_LAYOUT = ("pos1", "pos2", "pos3", "k1", "k2", "k3", "c1", "c2", "c3", "t_on")
@@ -69,38 +71,11 @@ def parameter_rows(plants) -> np.ndarray:
 
 @register_jitable
 def _accel(q2, q3, d1, d2, d3, t1, t2, t3, p):
-    """``M^-1 (tau - C dq - F dq)``: :func:`replicate.arm.model.forward_dynamics`, term by term."""
-    m1, m2, m3 = p[0], p[1], p[2]
-    i1, i2, i3 = p[3], p[4], p[5]
-    l1, l2 = p[6], p[7]
-    c1, c2, c3 = p[8], p[9], p[10]
-    cos2, cos3, cos23 = np.cos(q2), np.cos(q3), np.cos(q2 + q3)
-    s2, s3, s23 = np.sin(q2), np.sin(q3), np.sin(q2 + q3)
-    f = i3 + m3 * c3 * c3
-    e = f + m3 * l2 * c3 * cos3
-    d = i2 + i3 + m2 * c2 * c2 + m3 * (l2 * l2 + c3 * c3 + 2 * l2 * c3 * cos3)
-    cc = f + m3 * (l1 * c3 * cos23 + l2 * c3 * cos3)
-    b = (m2 * (c2 * c2 + l1 * c2 * cos2) + m3 * (l2 * l2 + l1 * l2 * cos2)
-         + m3 * (c3 * c3 + l1 * c3 * cos23 + 2 * l2 * c3 * cos3) + i2 + i3)
-    a = (m1 * c1 * c1 + m2 * (l1 * l1 + c2 * c2 + 2 * l1 * c2 * cos2)
-         + m3 * (l1 * l1 + l2 * l2 + c3 * c3 + 2 * l1 * l2 * cos2 + 2 * l2 * c3 * cos3)
-         + 2 * m3 * l1 * c3 * cos23 + i1 + i2 + i3)
-    ha = m2 * l1 * c2 * s2 + m3 * l1 * l2 * s2 + m3 * l1 * c3 * s23
-    hb = m3 * l1 * c3 * s23 + m3 * l2 * c3 * s3
-    hc = m3 * l2 * c3 * s3
-    dsum = d1 + d2 + d3
-    cq1 = -(ha * d2 + hb * d3) * d1 - (ha * (d1 + d2) + hb * d3) * d2 - hb * dsum * d3
-    cq2 = (ha * d1 - hc * d3) * d1 - hc * d3 * d2 - hc * dsum * d3
-    cq3 = (hb * d1 + hc * d2) * d1 + hc * (d1 + d2) * d2
-    r1 = t1 - cq1 - p[11] * d1
-    r2 = t2 - cq2 - p[12] * d2
-    r3 = t3 - cq3 - p[13] * d3  # G = 0 (A-MODEL-2)
-    k11, k12, k13 = d * f - e * e, cc * e - b * f, b * e - cc * d
-    k22, k23, k33 = a * f - cc * cc, b * cc - a * e, a * d - b * b
-    det = a * k11 + b * k12 + cc * k13
-    return ((k11 * r1 + k12 * r2 + k13 * r3) / det,
-            (k12 * r1 + k22 * r2 + k23 * r3) / det,
-            (k13 * r1 + k23 * r2 + k33 * r3) / det)
+    """``M^-1 (tau - C dq - F dq)``: the kernel :func:`replicate.arm.kernel.accelerations`
+    (as :func:`replicate.arm.model.forward_dynamics`) with numpy's (or numba's) sine and
+    cosine."""
+    return accelerations(np.cos(q2), np.cos(q3), np.cos(q2 + q3), np.sin(q2), np.sin(q3),
+                         np.sin(q2 + q3), d1, d2, d3, t1, t2, t3, p)
 
 
 @register_jitable

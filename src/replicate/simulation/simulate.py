@@ -42,6 +42,7 @@ import numpy as np
 
 from replicate.arm import model
 from replicate.arm.trajectory import Quintic
+from replicate.simulation.lock import LockRule
 
 __all__ = [
     "ReferenceSample",
@@ -135,7 +136,7 @@ class AfterDuration:
 
 @dataclass(frozen=True)
 class JointSettled:
-    """The phase ends once ``joint`` (0-based) is within tolerance of ``target``.
+    """The phase ends once ``joint`` (0-based) has reached ``target`` by ``rule``.
 
     Parameters
     ----------
@@ -143,24 +144,20 @@ class JointSettled:
         0-based joint index (the passive joint in phase APA_u).
     target : float
         Set point in rad.
-    pos_tol, vel_tol : float
-        Tolerances in rad and rad/s.
+    rule : LockRule
+        When the joint has reached its set point (:mod:`replicate.simulation.lock`).
     min_duration : float
         The phase lasts at least this long (the duration of its reference).
     """
 
     joint: int
     target: float
-    pos_tol: float
-    vel_tol: float
+    rule: LockRule
     min_duration: float = 0.0
 
     def done(self, t, t_start, q, dq) -> bool:
-        return (
-            t - t_start >= self.min_duration - 1e-9
-            and abs(q[self.joint] - self.target) <= self.pos_tol
-            and abs(dq[self.joint]) <= self.vel_tol
-        )
+        return bool(self.rule.reached(t - t_start, self.min_duration,
+                                      q[self.joint] - self.target, dq[self.joint]))
 
 
 @dataclass

@@ -2,10 +2,11 @@
 
 :func:`build_fault_simulation` is :func:`replicate.paper.experiments.build_simulation` of the
 experiments ``fault_no_brakes``, ``fault_brakes`` and ``markov_fault`` with the faulty
-joint as a parameter: AAA until the fault, then (VI-C with brakes: all joints locked for
-``t_f``) the faulty joint's unlocked phase until that joint has reached its set point, then
-its locked phase. For joint 2 it builds the very same phases (the paper's runs,
-``tests/studies/general_faults/test_general_faults.py`` compares the trajectories sample by sample).
+joint as its parameter (one scenario builder, :func:`replicate.paper.experiments.fault_phases`):
+AAA until the fault, then (VI-C with brakes: all joints locked for ``t_f``) the faulty
+joint's unlocked phase until that joint has reached its set point, then its locked phase.
+For joint 2 it builds the paper's runs (``tests/studies/general_faults/test_general_faults.py``
+compares the trajectories sample by sample).
 
 A run that diverges (an error or a speed beyond ``general_faults.divergence``) has its
 torque switched off from then on and is recorded as unstable (A-GF-6), instead of ending
@@ -33,87 +34,28 @@ from replicate.arm.fault_partition import GENERAL_PARTITIONS
 from replicate.arm.faults import FAULT_PHASES
 from replicate.arm.model import ArmParameters
 from replicate.arm.partition import PARTITIONS
-from replicate.arm.plant import plant_parameters
-from replicate.arm.trajectory import Quintic
-from replicate.core.vocabulary import AAA, BRAKE_PHASE, CONTROLLER_MODULES, CONTROLLERS
-from replicate.simulation.simulate import (
-    AfterDuration,
-    AtTime,
-    Brakes,
-    Fault,
-    FixedReference,
-    JointSettled,
-    Phase,
-    Replan,
-    Simulation,
-)
+from replicate.core.vocabulary import CONTROLLER_MODULES, CONTROLLERS
+from replicate.paper.experiments import build_simulation
+from replicate.simulation.simulate import Simulation
 from replicate.studies.general_faults.names import GENERAL_RUNS, SCENARIO_BASE
 
 __all__ = ["build_fault_simulation", "fault_controller_factory", "DivergenceGuard",
            "run_fault"]
 
 
-def _settled(exp: dict, qf, joint0: int, min_duration: float) -> JointSettled:
-    # A-EXP-3: the passive joint "has reached the set point"
-    return JointSettled(joint=joint0, target=float(qf[joint0]),
-                        pos_tol=math.radians(exp["settle_tol_deg"]),
-                        vel_tol=math.radians(exp["settle_tol_deg_s"]), min_duration=min_duration)
-
-
-def _replan(qf, durations, phase: str) -> Replan:
-    """A new quintic for ``phase``: its q_c get ``durations`` in order, the other joint is
-    held (and takes the first duration), as the paper's (T, T, T') for APA."""
-    part = GENERAL_PARTITIONS[phase]
-    dur = [float(durations[0])] * 3
-    for k, j in enumerate(part.controlled):
-        dur[j] = float(durations[k])
-    hold = tuple(j for j in range(3) if j not in part.controlled)
-    return Replan(target=qf, durations=tuple(dur), hold=hold)
-
-
-def _fault_phases(joint: int, scenario: str, exp: dict, q0, qf, ctrl) -> list[Phase]:
-    unl, lck = FAULT_PHASES[joint]
-    j0 = joint - 1
-    t_fault = float(exp["fault_time_s"])
-    ref = FixedReference(Quintic(q0, qf, exp["durations_s"]))
-    aaa = Phase(AAA, ctrl(AAA), reference=ref, until=AtTime(t_fault))
-    rest = max(0.0, ref.trajectory.end_time - t_fault)
-    if scenario == "markov":  # the Markov chain keeps the reference (Section VII-C)
-        return [aaa, Phase(unl, ctrl(unl), reference=ref, until=_settled(exp, qf, j0, rest)),
-                Phase(lck, ctrl(lck), reference=ref, locked=(j0,))]
-    T1, T2 = exp["phase1_durations_s"], exp["phase2_durations_s"]
-    locked = Phase(lck, ctrl(lck), reference=_replan(qf, T2, lck), locked=(j0,))
-    if scenario == "no_brakes":  # A-EXP-4: the unlocked controller takes the running reference
-        return [aaa, Phase(unl, ctrl(unl), reference=ref, until=_settled(exp, qf, j0, rest)),
-                locked]
-    brake = Phase(BRAKE_PHASE, None, locked=(0, 1, 2), until=AfterDuration(exp["brake_time_s"]))
-    return [aaa, brake, Phase(unl, ctrl(unl), reference=_replan(qf, T1, unl),
-                              until=_settled(exp, qf, j0, max(T1))), locked]
-
-
 def build_fault_simulation(joint: int, scenario: str, cfg: dict, ctrl, arm: ArmParameters,
                            guard=None) -> Simulation:
     """The run of ``scenario`` (:data:`~replicate.studies.general_faults.names.GENERAL_SCENARIOS`)
-    with a fault of ``joint``; ``cfg`` holds ``experiments`` (the scenario's base experiment,
-    :data:`~replicate.studies.general_faults.names.SCENARIO_BASE`), ``simulation``, ``plant``,
-    ``brakes``; ``ctrl(phase)`` gives each phase's controller (wrapped by ``guard``)."""
+    with a fault of ``joint``: :func:`replicate.paper.experiments.build_simulation` of the
+    scenario's base experiment
+    (:data:`~replicate.studies.general_faults.names.SCENARIO_BASE`) with ``fault_joint =
+    joint``; ``cfg`` holds ``experiments``, ``simulation``, ``plant``, ``brakes``;
+    ``ctrl(phase)`` gives each phase's controller (wrapped by ``guard``)."""
     if scenario not in SCENARIO_BASE or joint not in FAULT_PHASES:
         raise ValueError(f"joint {joint!r}, scenario {scenario!r}: expected a joint of "
                          f"{list(FAULT_PHASES)} and a scenario of {list(SCENARIO_BASE)}")
-    exp = cfg["experiments"][SCENARIO_BASE[scenario]]
-    sim_cfg, b = cfg["simulation"], cfg["brakes"]
-    Ts = float(exp.get("Ts", sim_cfg["Ts"]))
-    h = sim_cfg["Ts"] / sim_cfg["substeps"]
-    q0, qf = np.radians(exp["q0_deg"]), np.radians(exp["qf_deg"])
     make = ctrl if guard is None else (lambda ph: guard.wrap(ctrl(ph)))
-    phases = _fault_phases(joint, scenario, exp, q0, qf, make)
-    return Simulation(
-        phases=phases, configuration=AAA, faults=(Fault(joint=joint - 1,
-                                                        time=float(exp["fault_time_s"])),),
-        t_end=float(exp["t_end_s"]), Ts=Ts, q0=tuple(q0), substeps=max(1, round(Ts / h)),
-        brakes=Brakes(stiffness=b["stiffness_Nm_per_rad"], damping_ratio=b["damping_ratio"],
-                      lag=b["lag_s"]),
-        plant=plant_parameters(cfg["plant"], arm))
+    return build_simulation(SCENARIO_BASE[scenario], cfg, make, arm, fault_joint=joint)
 
 
 class DivergenceGuard:
