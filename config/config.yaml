@@ -51,7 +51,8 @@ robustness:
   velocity: {estimator: filtered, cutoff_hz: 20.0}              # A-ROB-7
   noise: {enabled: false, std_counts: 0.5}                      # A-ROB-9
   delay: {enabled: true, samples: 1}                            # A-ROB-10
-  divergence: {max_speed_deg_s: 1000.0, max_error_deg: 180.0}   # A-ROB-11
+  divergence: {max_speed_deg_s: 1000.0, max_error_deg: 180.0,   # A-ROB-11
+               max_uncontrolled_error_deg: 90.0}                # A-LOCK-6
   settling_band_deg: 1.0                                        # A-ROB-12
   study:                                # the Monte Carlo study (A-ROB-14, -15)
     plants: 64                          # the default run's modest study (1e4-1e5 on a cluster)

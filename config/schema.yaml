@@ -680,6 +680,12 @@ properties:
             $ref: "#/$defs/positive"
             description: A joint farther than this from its reference, deg.
             default: 180.0
+          max_uncontrolled_error_deg:
+            $ref: "#/$defs/positive"
+            description: >
+              An uncontrolled joint (neither in the phase's q_c nor locked: joint 1 in APA_u)
+              farther than this from its reference, deg (A-LOCK-6).
+            default: 90.0
       settling_band_deg:
         $ref: "#/$defs/positive"
         description: Band of the settling_time_s metric, deg (A-ROB-12; the pinned runs' 1 deg).
@@ -831,6 +837,26 @@ properties:
             $ref: "#/$defs/positive"
             description: Velocity part of the same test, |dq2| <= this, deg/s (A-EXP-3).
             default: 5.0
+          lock_rule: &lock_rule
+            description: >
+              When the passive joint is locked (issue 20): tolerance (|e| and |de| within the
+              settle tolerances, A-EXP-3), timeout (as tolerance, or lock_margin_s after the
+              reference has arrived, A-LOCK-2), velocity (|de| within settle_tol_deg_s alone,
+              A-LOCK-3) or retry (as timeout; unlock and repeat while off target, at most
+              lock_max_cycles locks, A-LOCK-4).
+            enum: [tolerance, timeout, velocity, retry]
+            default: tolerance
+          lock_margin_s: &lock_margin_s
+            $ref: "#/$defs/positive"
+            description: >
+              The timeout after the unlocked phase's reference has arrived (timeout, retry)
+              and the time locked before retry checks the joint, s (A-LOCK-2, A-LOCK-4).
+            default: 1.0
+          lock_max_cycles: &lock_max_cycles
+            type: integer
+            minimum: 1
+            description: The most locks of a retry run (A-LOCK-4).
+            default: 3
           disturbance:
             $ref: "#/$defs/disturbance"
             description: The torque disturbance of Section VI-B, on joints 1 and 3 (A-EXP-2).
@@ -871,6 +897,9 @@ properties:
             description: Length of the run, s (A-EXP-5).
           settle_tol_deg: *settle_tol_deg
           settle_tol_deg_s: *settle_tol_deg_s
+          lock_rule: *lock_rule
+          lock_margin_s: *lock_margin_s
+          lock_max_cycles: *lock_max_cycles
       fault_brakes:
         description: >
           Section VI-C, Figs. 14-17: as fault_no_brakes, but all joints are locked for
@@ -916,6 +945,9 @@ properties:
               Controller sampling period of this run, s; must equal markov.Ts (A-MJ-2, A-SIM-1).
           settle_tol_deg: *settle_tol_deg
           settle_tol_deg_s: *settle_tol_deg_s
+          lock_rule: *lock_rule
+          lock_margin_s: *lock_margin_s
+          lock_max_cycles: *lock_max_cycles
   game_theory:
     description: >
       Nonlinear H-infinity designs by game theory (Section V), one per phase (A-GT-1,

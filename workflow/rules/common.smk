@@ -74,6 +74,9 @@ def simulation_params(experiment, cfg=config):
             "simulation": cfg["simulation"],
             "plant": cfg["plant"],
             "brakes": cfg["brakes"],
+            # the task outcome's divergence limits and band (A-LOCK-5, A-LOCK-6)
+            "robustness": {k: cfg["robustness"][k]
+                           for k in ("divergence", "settling_band_deg")},
         },
         sort_keys=True,
     )

@@ -490,7 +490,8 @@ sampled parameter (:data:`replicate.arm.plant.PLANT_COLUMNS`, ``DRAW_COLUMNS``).
 
 ROBUSTNESS_METRICS_TABLE = f"{ROBUSTNESS_DIR}/metrics.parquet"
 """One row per plant x experiment x controller of the main study: ``plant, experiment,
-controller`` then :data:`ROBUSTNESS_METRICS`, nothing else."""
+controller`` then :data:`ROBUSTNESS_METRICS`, then the task outcome ``outcome, lock_time_s,
+lock_cycles`` (A-LOCK-5), nothing else."""
 
 ROBUSTNESS_KINDS = ("study_metrics", "claims", "numbers", "band")
 """What each shard writes and the gather step concatenates: every study's metrics with the

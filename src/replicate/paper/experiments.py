@@ -46,7 +46,9 @@ from replicate.core.vocabulary import (
     RUNS,
 )
 from replicate.paper.metrics import disturbance_ratio
-from replicate.simulation.lock import LockRule
+from replicate.simulation.batch import Divergence
+from replicate.simulation.lock import LockRule, Unlock
+from replicate.simulation.outcome import run_outcome
 from replicate.simulation.simulate import (
     AfterDuration,
     AtTime,
@@ -83,12 +85,6 @@ def disturbance(d: dict, time_base: str | None = None) -> Disturbance:
     )
 
 
-def _settled(exp: dict, qf: np.ndarray, joint0: int, min_duration: float) -> JointSettled:
-    # A-EXP-3: the passive joint "has reached the set point" (simulation.lock)
-    return JointSettled(joint=joint0, target=float(qf[joint0]),
-                        rule=LockRule.from_experiment(exp), min_duration=min_duration)
-
-
 def _replan(qf, durations, phase: str) -> Replan:
     """A new quintic for ``phase``: its q_c get ``durations`` in order, the other joint is
     held (and takes the first duration), as the paper's (T, T, T') for APA."""
@@ -100,6 +96,31 @@ def _replan(qf, durations, phase: str) -> Replan:
     return Replan(target=qf, durations=tuple(dur), hold=hold)
 
 
+def _lock_cycles(exp: dict, qf: np.ndarray, ctrl, joint: int, first: tuple, again: tuple,
+                 locked_ref) -> list[Phase]:
+    """The passive ``joint`` (1-based) unlocked until it has reached its set point by the
+    experiment's lock rule (:class:`~replicate.simulation.lock.LockRule`, A-EXP-3,
+    A-LOCK-1 to -4), then locked; under ``retry`` the pair repeats while the locked joint
+    is off target (VII-A's switching between the sets), at most ``max_cycles`` times.
+
+    ``first`` and ``again`` are ``(reference, min_duration)`` of the first and of a
+    repeated unlocked phase; ``locked_ref`` is the locked phase's reference.
+    """
+    rule = LockRule.from_experiment(exp)
+    unl, lck = FAULT_PHASES[joint]
+    j0, target = joint - 1, float(qf[joint - 1])
+    c_unl, c_lck = ctrl(unl), ctrl(lck)
+    out = []
+    for k in range(rule.cycles):
+        ref, min_duration = first if k == 0 else again
+        last = k == rule.cycles - 1
+        out += [Phase(unl, c_unl, reference=ref,
+                      until=JointSettled(j0, target, rule, min_duration)),
+                Phase(lck, c_lck, reference=locked_ref, locked=(j0,),
+                      until=None if last else Unlock(j0, target, rule))]
+    return out
+
+
 def _passive_phases(exp: dict, qf: np.ndarray, ctrl, joint: int, first_ref=None,
                     t_start: float = 0.0) -> list[Phase]:
     """The passive ``joint`` (1-based) unlocked, then locked: APA_u (q_c = [q2, q3]) then
@@ -107,19 +128,15 @@ def _passive_phases(exp: dict, qf: np.ndarray, ctrl, joint: int, first_ref=None,
 
     The unlocked phase lasts at least until its reference has arrived (A-EXP-3): ``T1``
     for a new quintic, or the rest of the running reference ``first_ref`` after
-    ``t_start``. The locked phase replans to ``qf`` with ``T2``.
+    ``t_start``. The locked phase replans to ``qf`` with ``T2``; a repeated unlocked phase
+    (``retry``) replans with ``T1``.
     """
     unl, lck = FAULT_PHASES[joint]
-    j0 = joint - 1
     T1, T2 = exp["phase1_durations_s"], exp["phase2_durations_s"]
-    if first_ref is None:
-        ref1, min1 = _replan(qf, T1, unl), max(T1)
-    else:
-        ref1, min1 = first_ref, max(0.0, first_ref.trajectory.end_time - t_start)
-    return [
-        Phase(unl, ctrl(unl), reference=ref1, until=_settled(exp, qf, j0, min1)),
-        Phase(lck, ctrl(lck), reference=_replan(qf, T2, lck), locked=(j0,)),
-    ]
+    again = (_replan(qf, T1, unl), max(T1))
+    first = again if first_ref is None else (
+        first_ref, max(0.0, first_ref.trajectory.end_time - t_start))
+    return _lock_cycles(exp, qf, ctrl, joint, first, again, _replan(qf, T2, lck))
 
 
 def fault_phases(name: str, exp: dict, q0, qf, ctrl, joint: int) -> list[Phase]:
@@ -130,7 +147,6 @@ def fault_phases(name: str, exp: dict, q0, qf, ctrl, joint: int) -> list[Phase]:
     (A-EXP-4); ``fault_brakes``: all joints locked for ``t_f`` first, then new quintics;
     ``markov_fault``: the Markov chain keeps the reference (Section VII-C).
     """
-    unl, lck = FAULT_PHASES[joint]
     t_fault = float(exp["fault_time_s"])
     ref = FixedReference(Quintic(q0, qf, exp["durations_s"]))
     aaa = Phase(AAA, ctrl(AAA), reference=ref, until=AtTime(t_fault))
@@ -143,8 +159,7 @@ def fault_phases(name: str, exp: dict, q0, qf, ctrl, joint: int) -> list[Phase]:
     if name != "markov_fault":
         raise ValueError(f"experiment = {name!r}: not a fault experiment")
     rest = max(0.0, ref.trajectory.end_time - t_fault)
-    return [aaa, Phase(unl, ctrl(unl), reference=ref, until=_settled(exp, qf, joint - 1, rest)),
-            Phase(lck, ctrl(lck), reference=ref, locked=(joint - 1,))]
+    return [aaa, *_lock_cycles(exp, qf, ctrl, joint, (ref, rest), (ref, 0.0), ref)]
 
 
 def build_simulation(name: str, cfg: dict, ctrl: Callable[[str], object],
@@ -242,6 +257,20 @@ def disturbance_ratios(frame, dist_cfg: dict) -> dict:
     return out
 
 
+def _outcome(sim: Simulation, result, exp: dict, rob: dict | None) -> dict:
+    """The run's task outcome (A-LOCK-5) with the robustness study's divergence limits and
+    settling band (``robustness.divergence``, ``robustness.settling_band_deg``), so that a
+    nominal run and a batched plant are judged alike; without them only a non-finite state
+    diverges and the band is the lock tolerance."""
+    if rob is None:
+        div, band = None, math.radians(exp.get("settle_tol_deg", 1.0))
+    else:
+        div, band = Divergence.from_config(rob), math.radians(rob["settling_band_deg"])
+    out = run_outcome(sim, result.frame, result.events, _rad(exp["qf_deg"]), band, div)
+    out["lock_rule"] = exp.get("lock_rule", "tolerance")
+    return out
+
+
 def run_experiment(name: str, controller: str, cfg: dict, gains: dict[str, str],
                    arm: ArmParameters):
     """Simulate ``name`` with ``controller``; return ``(frame, metadata)``.
@@ -261,6 +290,7 @@ def run_experiment(name: str, controller: str, cfg: dict, gains: dict[str, str],
             "Ts": sim.Ts, "substeps": sim.substeps, "simulate_time_s": elapsed,
             "plant": cfg["plant"]}
     exp = cfg["experiments"][name]
+    meta.update(_outcome(sim, result, exp, cfg.get("robustness")))
     if EXPERIMENTS[name].disturbance:
         meta["disturbance"] = exp["disturbance"]
         meta["disturbance_ratio"] = disturbance_ratios(frame, exp["disturbance"])

@@ -45,11 +45,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from replicate.arm import model
+from replicate.arm.fault_partition import GENERAL_PARTITIONS
 from replicate.arm.plant import PlantBatch
 from replicate.arm.trajectory import Quintic
 from replicate.simulation.batch_controllers import BatchLaw, batched
 from replicate.simulation.batch_integrator import default_engine, integrate, parameter_rows
 from replicate.simulation.hardware import Hardware
+from replicate.simulation.lock import Unlock
 from replicate.simulation.simulate import (
     AfterDuration,
     AtTime,
@@ -59,7 +61,8 @@ from replicate.simulation.simulate import (
     Simulation,
 )
 
-__all__ = ["Divergence", "BatchResult", "simulate_batch", "check_step", "RECORD_LEVELS"]
+__all__ = ["Divergence", "BatchResult", "simulate_batch", "check_step", "RECORD_LEVELS",
+           "uncontrolled_joints"]
 
 RECORD_LEVELS = ("metrics", "full")
 """``metrics``: what the metrics need (q, qd, tau, flags); ``full``: also dq, dqd, the
@@ -72,17 +75,40 @@ class Divergence:
 
     max_speed: float
     max_error: float
+    max_uncontrolled: float = math.inf
+    """Bound on the error of an uncontrolled joint (:func:`uncontrolled_joints`), rad
+    (A-LOCK-6)."""
 
     @classmethod
     def from_config(cls, rob: dict) -> Divergence:
         """From ``robustness.divergence`` (deg/s, deg) in rad/s and rad."""
         d = rob["divergence"]
-        return cls(math.radians(d["max_speed_deg_s"]), math.radians(d["max_error_deg"]))
+        return cls(math.radians(d["max_speed_deg_s"]), math.radians(d["max_error_deg"]),
+                   math.radians(d.get("max_uncontrolled_error_deg", math.inf)))
 
     @classmethod
     def never(cls) -> Divergence:
         """Only non-finite values count (the single-plant simulator's rule)."""
         return cls(math.inf, math.inf)
+
+    def flags(self, q, dq, qd, uncontrolled) -> list[tuple[np.ndarray, str]]:
+        """``[(bad, reason)]``: per row of ``q, dq, qd`` (S, 3) and joint, whether it is
+        beyond the ``speed``, ``error`` or ``uncontrolled`` bound; ``uncontrolled`` (S, 3)
+        marks the joints of the running phase that nothing controls."""
+        return [(np.abs(dq) > self.max_speed, "speed"),
+                (np.abs(q - qd) > self.max_error, "error"),
+                (uncontrolled & (np.abs(q - qd) > self.max_uncontrolled), "uncontrolled")]
+
+
+def uncontrolled_joints(phases) -> np.ndarray:
+    """(n_phases, 3) bool: the joints of each phase that are neither in its partition's
+    ``q_c`` nor locked (joint 1 in APA_u); none for a phase without a partition."""
+    out = np.zeros((len(phases), 3), dtype=bool)
+    for p, ph in enumerate(phases):
+        part = GENERAL_PARTITIONS.get(ph.name)
+        if part is not None and ph.controller is not None:
+            out[p] = [j not in part.controlled and j not in ph.locked for j in range(3)]
+    return out
 
 
 @dataclass
@@ -203,6 +229,8 @@ def _done(until, t: float, t_start: np.ndarray, q: np.ndarray, dq: np.ndarray) -
         j = until.joint
         return until.rule.reached(t - t_start, until.min_duration, q[:, j] - until.target,
                                   dq[:, j])
+    if isinstance(until, Unlock):
+        return until.rule.unlock(t - t_start, q[:, until.joint] - until.target)
     raise TypeError(f"end condition {type(until).__name__}: not supported by the batch")
 
 
@@ -285,6 +313,7 @@ class _BatchRun:
         self.rec_phase = np.zeros((n, N), dtype=np.int8)
         self.taud = np.zeros((n, 3))
         self.limit = hardware.limit
+        self.uncontrolled = uncontrolled_joints(sim.phases)
 
     # --- events -----------------------------------------------------------------------
     def _flag(self, idx, t: float, joints, reason: str) -> None:
@@ -369,10 +398,8 @@ class _BatchRun:
     def _watch(self, t: float, qd: np.ndarray) -> None:
         """Flag plants beyond the divergence limits at this sample (A-ROB-11)."""
         q, dq = self.x[:, :3], self.x[:, 3:]
-        speed = np.where(self.alive[:, None], np.abs(dq), 0.0) > self.div.max_speed
-        error = np.where(self.alive[:, None], np.abs(q - qd), 0.0) > self.div.max_error
-        for bad, reason in ((speed, "speed"), (error, "error")):
-            idx = np.flatnonzero(bad.any(axis=1))
+        for bad, reason in self.div.flags(q, dq, qd, self.uncontrolled[self.phase]):
+            idx = np.flatnonzero((bad & self.alive[:, None]).any(axis=1))
             if idx.size:
                 self._flag(idx, t, np.argmax(bad[idx], axis=1), reason)
 

@@ -42,7 +42,7 @@ import numpy as np
 
 from replicate.arm import model
 from replicate.arm.trajectory import Quintic
-from replicate.simulation.lock import LockRule
+from replicate.simulation.lock import LockRule, Unlock
 
 __all__ = [
     "ReferenceSample",
@@ -182,7 +182,7 @@ class Phase:
     controller: Controller | None
     reference: FixedReference | Replan | None = None
     locked: tuple[int, ...] = ()
-    until: AtTime | AfterDuration | JointSettled | None = None
+    until: AtTime | AfterDuration | JointSettled | Unlock | None = None
 
 
 # --- plant inputs -----------------------------------------------------------------

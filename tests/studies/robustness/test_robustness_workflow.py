@@ -30,6 +30,7 @@ from replicate.core.vocabulary import (
     RUNS,
     robustness_figure,
 )
+from replicate.simulation.outcome import OUTCOME_COLUMNS
 from replicate.studies.robustness.study import shard_count
 from tests.batch_gains import SHORT
 from tests.conftest import ROOT
@@ -57,7 +58,8 @@ def test_the_default_run_makes_the_study(clean_run, config, arm):
                                                         st["plants"], st["seed"]))
     assert plants.columns[0] == "plant"
     m = pd.read_parquet(clean_run / ROBUSTNESS_METRICS_TABLE)
-    assert list(m.columns) == ["plant", "experiment", "controller", *ROBUSTNESS_METRICS]
+    assert list(m.columns) == ["plant", "experiment", "controller", *ROBUSTNESS_METRICS,
+                               *OUTCOME_COLUMNS]
     assert len(m) == st["plants"] * len(RUNS)
     assert set(zip(m["experiment"], m["controller"], strict=True)) == set(RUNS)
     assert m.loc[~m["diverged"], list(ROBUSTNESS_METRICS[1:])].notna().all().all()

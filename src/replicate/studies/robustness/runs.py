@@ -31,6 +31,8 @@ Examples
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from replicate.arm.model import ArmParameters
@@ -41,6 +43,7 @@ from replicate.paper.experiments import build_simulation, controller_factory
 from replicate.simulation.batch import Divergence, simulate_batch
 from replicate.simulation.batch_controllers import batched
 from replicate.simulation.hardware import Hardware
+from replicate.simulation.outcome import batch_outcomes
 from replicate.studies.robustness.metrics import plant_metrics
 
 __all__ = ["run_batch", "run_laws"]
@@ -87,7 +90,8 @@ def run_batch(name: str, controller: str, cfg: dict, gains: dict[str, str],
     -------
     (DataFrame, BatchResult)
         The metrics, one row per plant (``plant, experiment, controller``, then
-        :data:`replicate.core.vocabulary.ROBUSTNESS_METRICS` and the divergence columns), and
+        :data:`replicate.core.vocabulary.ROBUSTNESS_METRICS`, the divergence columns and the task
+        outcome, :data:`replicate.simulation.outcome.OUTCOME_COLUMNS`), and
         the batched result (``res.q``, ``res.tau``, ``res.percentiles(...)``).
     """
     if (name, controller) not in RUNS:
@@ -101,6 +105,9 @@ def run_batch(name: str, controller: str, cfg: dict, gains: dict[str, str],
                          laws=run_laws(sim, gains), record=record, engine=engine)
     qf = np.radians(cfg["experiments"][name]["qf_deg"])
     metrics = plant_metrics(res, qf, rob["settling_band_deg"])
+    for key, val in batch_outcomes(sim, res, qf,  # A-LOCK-5
+                                   math.radians(rob["settling_band_deg"])).items():
+        metrics[key] = val
     metrics.insert(1, "experiment", name)
     metrics.insert(2, "controller", controller)
     return metrics, res

@@ -49,6 +49,7 @@ from replicate.core.vocabulary import (
 from replicate.paper.claims import Context, evaluate_claims
 from replicate.paper.metrics import disturbance_ratio, energy, joint_columns
 from replicate.simulation.hardware import Hardware
+from replicate.simulation.outcome import OUTCOME_COLUMNS
 from replicate.studies.robustness.grouped_io import GroupedHardware
 from replicate.studies.robustness.metrics import DIVERGENCE_COLUMNS, check_metrics
 from replicate.studies.robustness.runs import run_batch
@@ -59,9 +60,10 @@ __all__ = ["METRIC_COLUMNS", "CLAIM_COLUMNS", "NUMBER_COLUMNS", "BAND_COLUMNS",
            "last_phase", "claim_rows", "number_rows"]
 
 METRIC_COLUMNS = ("study", "plant", "experiment", "controller", *ROBUSTNESS_METRICS,
-                  *DIVERGENCE_COLUMNS, "last_phase")
+                  *DIVERGENCE_COLUMNS, "last_phase", *OUTCOME_COLUMNS)
 """Columns of ``study_metrics``: the study, the metrics, the divergence columns and the last
-phase each plant entered (a run that never completes its phases shows where it stopped)."""
+phase each plant entered (a run that never completes its phases shows where it stopped) and
+its task outcome (A-LOCK-5)."""
 _VALUES = 3  # the most inputs a claim of claims.csv has
 CLAIM_COLUMNS = ("study", "plant", "claim", "verdict",
                  *(f"value_{k + 1}" for k in range(_VALUES)), "problem")
@@ -276,8 +278,9 @@ def gather(parts: dict, rob: dict) -> dict:
     """Concatenate the shards' tables (``{kind: [DataFrame, ...]}``); check that every
     plant of every study has every run exactly once and no unflagged NaN; return
     ``{kind: DataFrame}`` in plant order (whatever the shards) plus ``metrics``: the main
-    study's rows with exactly the columns ``plant, experiment, controller`` and
-    :data:`~replicate.core.vocabulary.ROBUSTNESS_METRICS`."""
+    study's rows with exactly the columns ``plant, experiment, controller``,
+    :data:`~replicate.core.vocabulary.ROBUSTNESS_METRICS` and the task outcome
+    (:data:`~replicate.simulation.outcome.OUTCOME_COLUMNS`, A-LOCK-5)."""
     import pandas as pd
 
     cols = {"study_metrics": METRIC_COLUMNS, "claims": CLAIM_COLUMNS,
@@ -302,6 +305,6 @@ def gather(parts: dict, rob: dict) -> dict:
                        ("band", ["plant"])):  # shard order -> plant order (stable inside)
         out[kind] = out[kind].sort_values(keys, kind="stable").reset_index(drop=True)
     main = out["study_metrics"][out["study_metrics"]["study"] == MAIN_STUDY]
-    out["metrics"] = main[["plant", "experiment", "controller", *ROBUSTNESS_METRICS]] \
-        .reset_index(drop=True)
+    out["metrics"] = main[["plant", "experiment", "controller", *ROBUSTNESS_METRICS,
+                           *OUTCOME_COLUMNS]].reset_index(drop=True)
     return out
