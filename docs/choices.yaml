@@ -130,6 +130,16 @@ choices:
     alternatives: [2.5, 10.0]
     reason: >
       The velocity part of "has reached": a factor 2 either side of the default.
+  - id: lock_rule
+    assumption: A-LOCK-1
+    keys: experiments.*.lock_rule
+    default: tolerance
+    alternatives: [timeout, velocity, retry]
+    reason: >
+      When the passive joint "has reached" its set point and is locked (Section III) is not
+      stated; the alternatives are the other readings issue 20 names: a timeout after the
+      reference has arrived (A-LOCK-2), the joint at rest (A-LOCK-3), and VII-A's switching
+      between APA_u and APA_l until the joint is on target (A-LOCK-4).
   # --- Markov-jump design (Section VII) --------------------------------------------------------
   - id: markov_padding
     assumption: A-MJ-3

@@ -122,6 +122,7 @@ def compare(argv: list[str]) -> int:
         build_report,
         check_explanations,
         compare_numbers,
+        completed_context,
         load_context,
         reference_numbers,
     )
@@ -153,14 +154,14 @@ def compare(argv: list[str]) -> int:
     ctx = load_context(args.tables, args.trajectories, args.gains)
     texts, merged = register_texts(args.assumptions)
     rows = compare_numbers(refs, ctx, float(rel_tol))
-    claims = evaluate_claims(load_claims(refdir), ctx, params["claim_params"],
-                             params["energy_method"])
+    claims = evaluate_claims(load_claims(refdir), completed_context(ctx),
+                             params["claim_params"], params["energy_method"])
     sources = {"tables": " ".join(args.tables), "trajectories": " ".join(args.trajectories),
                "gains": " ".join(args.gains)}
     sections = [Path(p).read_text(encoding="utf-8") for p in args.sections]
     report, headline = build_report(rows, claims, load_errata(args.errata), explanations,
                                     register_entries(texts), merged, float(rel_tol), sources,
-                                    sections)
+                                    sections, ctx.outcomes)
     with io.atomic_write(args.out) as tmp:
         tmp.write_text(report, encoding="utf-8")
     with io.atomic_write(args.headline) as tmp:

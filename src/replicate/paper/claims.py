@@ -254,6 +254,8 @@ class Context:
     tables: dict = field(default_factory=dict)
     trajectories: dict = field(default_factory=dict)
     gains: dict = field(default_factory=dict)
+    outcomes: dict = field(default_factory=dict)
+    """'a/b' -> the run's task outcome record (A-LOCK-5), from its trajectory's metadata."""
 
 
 @dataclass

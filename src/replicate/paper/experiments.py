@@ -63,7 +63,7 @@ from replicate.simulation.simulate import (
 )
 
 __all__ = ["build_simulation", "controller_factory", "disturbance", "disturbance_ratios",
-           "fault_phases", "run_experiment"]
+           "fault_phases", "outcome_record", "run_experiment"]
 
 TIME_BASES = ("absolute", "shifted")
 """The two readings of the disturbance's time base (A-EXP-1)."""
@@ -257,15 +257,17 @@ def disturbance_ratios(frame, dist_cfg: dict) -> dict:
     return out
 
 
-def _outcome(sim: Simulation, result, exp: dict, rob: dict | None) -> dict:
+def outcome_record(sim: Simulation, result, exp: dict, rob: dict | None,
+                   divergence: Divergence | None = None) -> dict:
     """The run's task outcome (A-LOCK-5) with the robustness study's divergence limits and
     settling band (``robustness.divergence``, ``robustness.settling_band_deg``), so that a
     nominal run and a batched plant are judged alike; without them only a non-finite state
-    diverges and the band is the lock tolerance."""
+    diverges and the band is the lock tolerance. ``divergence`` overrides the limits."""
     if rob is None:
         div, band = None, math.radians(exp.get("settle_tol_deg", 1.0))
     else:
         div, band = Divergence.from_config(rob), math.radians(rob["settling_band_deg"])
+    div = divergence or div
     out = run_outcome(sim, result.frame, result.events, _rad(exp["qf_deg"]), band, div)
     out["lock_rule"] = exp.get("lock_rule", "tolerance")
     return out
@@ -290,7 +292,7 @@ def run_experiment(name: str, controller: str, cfg: dict, gains: dict[str, str],
             "Ts": sim.Ts, "substeps": sim.substeps, "simulate_time_s": elapsed,
             "plant": cfg["plant"]}
     exp = cfg["experiments"][name]
-    meta.update(_outcome(sim, result, exp, cfg.get("robustness")))
+    meta.update(outcome_record(sim, result, exp, cfg.get("robustness")))
     if EXPERIMENTS[name].disturbance:
         meta["disturbance"] = exp["disturbance"]
         meta["disturbance_ratio"] = disturbance_ratios(frame, exp["disturbance"])

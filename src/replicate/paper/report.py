@@ -39,8 +39,7 @@ from replicate.paper.register import check_assumption_ids
 
 __all__ = ["REFERENCE_DIR", "RefNumber", "Row", "reference_numbers", "reproduce",
            "compare_numbers", "NOT_REPRODUCED", "build_report", "extra_sections",
-           "check_explanations",
-           "load_context"]
+           "check_explanations", "completed_context", "load_context"]
 
 REFERENCE_DIR = data_dir() / "reference"
 """The reference tables shipped with the package's data (used by the doctests)."""
@@ -364,6 +363,18 @@ def _numbers_section(rows, links: _Links) -> list[str]:
     return L
 
 
+def _outcomes(outcomes: Mapping[str, dict]) -> list[str]:
+    """The task outcome of each paper-figure run (A-LOCK-5), or nothing if none recorded."""
+    if not outcomes:
+        return []
+    rows = [(run, o["outcome"], _fmt(o["lock_time_s"]), str(o["lock_cycles"]), o["lock_rule"])
+            for run, o in sorted(outcomes.items())]
+    done = sum(o["outcome"] == "completed" for o in outcomes.values())
+    return ["Task outcome of each run (A-LOCK-5; a claim on a run that did not complete is "
+            f"not evaluated, A-LOCK-8): {done} of {len(outcomes)} completed.", "",
+            *_table(["run", "outcome", "lock time [s]", "locks", "lock rule"], rows), ""]
+
+
 def _claims_section(claims, links: _Links) -> list[str]:
     L = ["## 2. Claims", "",
          "Each claim of Sections VI-VII is tested by a metric on the reproduced runs "
@@ -447,13 +458,17 @@ def extra_sections(texts: Sequence[str]) -> list[str]:
 def build_report(rows: Sequence[Row], claims: Sequence[ClaimResult], errata,
                  explanations, register: dict[str, str], merged_register: bool,
                  rel_tol: float, sources: Mapping[str, str],
-                 sections: Sequence[str] = ()) -> tuple[str, str]:
+                 sections: Sequence[str] = (),
+                 outcomes: Mapping[str, dict] | None = None) -> tuple[str, str]:
     """Return ``(comparison.md, comparison_headline.md)`` texts; ``sections`` are the
-    Markdown texts of :data:`replicate.core.vocabulary.REPORT_SECTIONS`, appended in order."""
+    Markdown texts of :data:`replicate.core.vocabulary.REPORT_SECTIONS`, appended in order;
+    ``outcomes`` the runs' task outcomes (:attr:`Context.outcomes`), listed after the
+    claims."""
     links = _Links(explanations, register)
     L = _intro(rows, claims, rel_tol, sources)
     L += _numbers_section(rows, links)
     L += _claims_section(claims, links)
+    L += _outcomes(outcomes or {})
     L += _errata_and_gaps(rows, claims, errata)
     L += _register_section(links, merged_register)
     L += extra_sections(sections)
@@ -470,6 +485,16 @@ def check_explanations(explanations, refs: Sequence[RefNumber], reference_dir) -
                              "matches no reference number")
 
 
+def completed_context(ctx: Context) -> Context:
+    """``ctx`` without the trajectories of runs whose recorded outcome is not ``completed``:
+    a claim on such a run is then ``not evaluated`` (its input is not available), counted
+    apart and never evaluated on a failed run (A-LOCK-8)."""
+    keep = {k: v for k, v in ctx.trajectories.items()
+            if ctx.outcomes.get(k, {}).get("outcome", "completed") == "completed"}
+    return Context(tables=ctx.tables, trajectories=keep, gains=ctx.gains,
+                   outcomes=ctx.outcomes)
+
+
 def load_context(tables, trajectories, gains) -> Context:
     """Read the reproduced tables, trajectories and gains into a :class:`Context`."""
     import pandas as pd
@@ -482,8 +507,11 @@ def load_context(tables, trajectories, gains) -> Context:
             raise ValueError(f"--tables {p}: expected results/tables/tableN.csv (N = 1..4)")
         ctx.tables[p.stem] = pd.read_csv(p)
     for p in map(Path, trajectories or []):
-        df, _ = io.read_trajectory(p)
+        df, meta = io.read_trajectory(p)
         ctx.trajectories[f"{p.parent.name}/{p.stem}"] = df
+        if "outcome" in meta:
+            ctx.outcomes[f"{p.parent.name}/{p.stem}"] = {
+                k: meta.get(k) for k in ("outcome", "lock_time_s", "lock_cycles", "lock_rule")}
     for p in map(Path, gains or []):
         ctx.gains[f"{p.parent.name}/{p.stem}"] = io.read_gains(p)
     return ctx

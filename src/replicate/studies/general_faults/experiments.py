@@ -35,7 +35,8 @@ from replicate.arm.faults import FAULT_PHASES
 from replicate.arm.model import ArmParameters
 from replicate.arm.partition import PARTITIONS
 from replicate.core.vocabulary import CONTROLLER_MODULES, CONTROLLERS
-from replicate.paper.experiments import build_simulation
+from replicate.paper.experiments import build_simulation, outcome_record
+from replicate.simulation.batch import Divergence
 from replicate.simulation.simulate import Simulation
 from replicate.studies.general_faults.names import GENERAL_RUNS, SCENARIO_BASE
 
@@ -132,4 +133,10 @@ def run_fault(joint: int, scenario: str, controller: str, cfg: dict, gains: dict
             "controller": controller, "events": result.events, "Ts": sim.Ts,
             "substeps": sim.substeps, "simulate_time_s": time.perf_counter() - t0,
             "plant": cfg["plant"], "diverged_at_s": guard.diverged_at}
+    # the task outcome (A-LOCK-5) with the study's own limits (A-GF-6) and the box (A-LOCK-6)
+    rob = cfg.get("robustness")
+    box = rob["divergence"].get("max_uncontrolled_error_deg", math.inf) if rob else math.inf
+    div = Divergence(guard.max_speed, guard.max_error, math.radians(box))
+    meta.update(outcome_record(sim, result, cfg["experiments"][SCENARIO_BASE[scenario]], rob,
+                               div))
     return result.frame, meta

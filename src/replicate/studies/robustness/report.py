@@ -10,7 +10,7 @@ Examples
 --------
 >>> fmt_range({"median": 1.23456, "low": 0.5, "high": 2.0, "n_finite": 3, "n": 4,
 ...            "n_nan": 1, "n_inf": 0})
-'1.235 [0.5, 2] (1 diverged of 4)'
+'1.235 [0.5, 2] (1 not completed of 4)'
 """
 
 from __future__ import annotations
@@ -44,7 +44,8 @@ def fmt_range(s: Mapping) -> str:
         text = "n/a"
     else:
         text = f"{_g(s['median'])} [{_g(s['low'], 3)}, {_g(s['high'], 3)}]"
-    out = [f"{s[k]} {w}" for k, w in (("n_nan", "diverged"), ("n_inf", "inf")) if s.get(k)]
+    out = [f"{s[k]} {w}" for k, w in (("n_nan", "not completed"), ("n_inf", "inf"))
+           if s.get(k)]
     return text + (f" ({', '.join(out)} of {s['n']})" if out else "")
 
 
@@ -81,9 +82,12 @@ def _intro(rob: dict) -> list[str]:
     lo, hi = sm_cfg["range_pct"]
     lines += ["", f"A claim's fraction is the number of plants where it holds over the plants "
               f"where it could be evaluated, with a {sm_cfg['confidence']:.0%} Wilson "
-              f"interval; a plant that diverged in one of the claim's runs (A-ROB-11) is not "
-              f"evaluated and counted apart. A number is given as its median and "
-              f"{lo:g}-{hi:g} % range over the plants that did not diverge. A conclusion is "
+              f"interval; a plant that did not complete one of the claim's runs (it "
+              f"diverged, A-ROB-11, A-LOCK-6, never locked its passive joint or ended off "
+              f"target, A-LOCK-5) is not evaluated and counted apart (A-LOCK-8). A number is "
+              f"given as its median and {lo:g}-{hi:g} % range over the plants that completed "
+              f"the run, with how many did not; a metric's distribution is over the "
+              f"completed runs, with the failed fraction beside it. A conclusion is "
               f"*unchanged* when the lower bound of the fraction of plants that keep the "
               f"nominal verdict is at least {sm_cfg['unchanged_fraction']:g}, *reversed* when "
               "its upper bound is below 0.5, and *depends on the plant* otherwise (A-ROB-16).",
@@ -110,9 +114,13 @@ def _divergence(sm, studies) -> tuple[list[str], list[str]]:
                    + ", ".join(f"{k} ({v})" for k, v in last.items()))
             said.append(f"{e}/{c}: {len(main)} of {int((run['study'] == MAIN_STUDY).sum())} "
                         f"plants diverged ({how}).")
-        rows.append([f"{e}/{c}", *cells, how])
-    table = markdown_table(["run", *[f"diverged ({s})" for s in studies], "how (main study)"],
-                           rows).splitlines()
+        outcomes = ""
+        if "outcome" in run:
+            counts = run.loc[run["study"] == MAIN_STUDY, "outcome"].value_counts()
+            outcomes = ", ".join(f"{k} {int(v)}" for k, v in counts.items())
+        rows.append([f"{e}/{c}", *cells, how, outcomes])
+    table = markdown_table(["run", *[f"diverged ({s})" for s in studies], "how (main study)",
+                            f"outcomes ({MAIN_STUDY})"], rows).splitlines()
     return table, said
 
 
@@ -122,10 +130,11 @@ def _claims(fr, studies, design=frozenset()) -> list[str]:
         by = {r["study"]: r for _, r in g.iterrows()}
         m = by[MAIN_STUDY]
         rows.append([claim, m["nominal"], *[_frac(by[s]) for s in studies],
-                     m["diverged"], "independent of the plant" if claim in design
-                     else m["conclusion"]])
+                     m["diverged"], m.get("not_completed", m["diverged"]),
+                     "independent of the plant" if claim in design else m["conclusion"]])
     return markdown_table(["claim", "nominal", *[f"holds ({s})" for s in studies],
                            f"not evaluated, diverged ({MAIN_STUDY})",
+                           f"not evaluated, a run not completed ({MAIN_STUDY})",
                            f"conclusion ({MAIN_STUDY})"], rows).splitlines()
 
 
@@ -141,16 +150,30 @@ def _numbers(nr, studies) -> list[str]:
                            f"paper inside ({MAIN_STUDY})"], rows).splitlines()
 
 
+def completed(g):
+    """The rows of a metrics table whose run completed (A-LOCK-5); every row when the table
+    has no ``outcome`` column (tables made before issue 20)."""
+    if "outcome" not in g:
+        return g[~g["diverged"].astype(bool)]
+    return g[g["outcome"] == "completed"]
+
+
 def _metrics(sm, pct, studies) -> list[str]:
+    """Each metric's distribution over the runs that completed, with the number that
+    completed and the fraction that failed beside it (A-LOCK-8)."""
     cols = [m for m in ROBUSTNESS_METRICS if m != "diverged"]
     rows = []
     for e, c in RUNS:
         run = sm[(sm["experiment"] == e) & (sm["controller"] == c)]
         for s in studies:
             g = run[run["study"] == s]
+            ok = completed(g)
+            failed = 1.0 - len(ok) / len(g) if len(g) else math.nan
             rows.append([f"{e}/{c}", s, f"{int(g['diverged'].sum())}/{len(g)}",
-                         *[fmt_range(summarize(g[m], pct)) for m in cols]])
-    return markdown_table(["run", "study", "diverged", *cols], rows).splitlines()
+                         f"{len(ok)}/{len(g)}", _g(failed, 2),
+                         *[fmt_range(summarize(ok[m], pct)) for m in cols]])
+    return markdown_table(["run", "study", "diverged", "completed", "failed fraction",
+                           *cols], rows).splitlines()
 
 
 def _changes(fr, nr, said, design=frozenset(), split=()) -> list[str]:

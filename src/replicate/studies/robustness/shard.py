@@ -16,10 +16,11 @@ evaluates on every plant what the comparison report evaluates on the nominal run
 Every study of the shard runs in one batch, each with its own I/O
 (:class:`replicate.studies.robustness.grouped_io.GroupedHardware`; the coulomb smoothing, the
 divergence limits and the settling band are the same for every study). A plant
-that diverges in a run (A-ROB-11) has NaN metrics and numbers for that run, and every claim
-with that run as an input is ``not evaluated`` on that plant with the problem ``<run>
-diverged``; a NaN of a plant that did not diverge is an error. :func:`gather` checks that
-the shards hold every plant of every study exactly once.
+that diverges in a run (A-ROB-11) has NaN metrics for that run; a plant that does not
+complete a run (its outcome, A-LOCK-5, is not ``completed``) has NaN numbers for it, and
+every claim with that run as an input is ``not evaluated`` on that plant with the problem
+``<run> <outcome>`` (A-LOCK-8); a NaN metric of a plant that did not diverge is an error.
+:func:`gather` checks that the shards hold every plant of every study exactly once.
 
 Examples
 --------
@@ -121,43 +122,52 @@ def _hardware(sections: dict, study: np.ndarray) -> GroupedHardware:
     return GroupedHardware(list(groups.items()))
 
 
-def _context(results: dict, i: int, gains: dict, boundary: float):
-    """The trajectories of plant ``i`` (every run it did not diverge in) and the gains."""
-    ctx, diverged = Context(gains=gains), []
+def _context(results: dict, i: int, gains: dict, boundary: float, outcomes: dict):
+    """The trajectories of plant ``i`` (every run it completed) and the gains, and
+    ``{run: outcome}`` of the runs it did not complete (A-LOCK-8: they are counted apart,
+    never evaluated)."""
+    ctx, failed = Context(gains=gains), {}
     for (e, c), res in results.items():
         run = f"{e}/{c}"
-        if res.diverged[i]:
-            diverged.append(run)
+        outcome = outcomes[(e, c)][i]
+        if res.diverged[i] or outcome != "completed":
+            failed[run] = "diverged" if res.diverged[i] else outcome
             continue
         frame = res.frame(i)
         if "markov" in run_gains(e, c):
             frame["mode"] = markov_modes(res, i, boundary)
         ctx.trajectories[run] = frame
-    return ctx, diverged
+    return ctx, failed
 
 
-def claim_rows(claims, ctx, diverged, compare: dict, study: str, plant: int) -> list:
-    """Rows of :data:`CLAIM_COLUMNS`: every claim on the runs of ``ctx`` (one plant)."""
+def claim_rows(claims, ctx, failed, compare: dict, study: str, plant: int) -> list:
+    """Rows of :data:`CLAIM_COLUMNS`: every claim on the runs of ``ctx`` (one plant).
+
+    ``failed`` maps each run the plant did not complete to its outcome (or is a list of
+    diverged runs); a claim with such an input is ``not evaluated`` with the problem
+    ``<run> <outcome>`` (A-LOCK-8)."""
+    if not isinstance(failed, dict):
+        failed = dict.fromkeys(failed, "diverged")
     rows = []
     for r in evaluate_claims(claims, ctx, compare["claim_params"], compare["energy_method"]):
         problem = r.problem
-        for run in diverged:
+        for run, outcome in failed.items():
             if problem == f"input {run} not available":
-                problem = f"{run} diverged"
+                problem = f"{run} {outcome}"
         vals = [v for _, v, _ in r.values] + [np.nan] * (_VALUES - len(r.values))
         rows.append((study, plant, r.id, r.verdict, *map(float, vals[:_VALUES]), problem))
     return rows
 
 
-def number_rows(specs, ctx, diverged, method: str, study: str, plant: int) -> list:
+def number_rows(specs, ctx, failed, method: str, study: str, plant: int) -> list:
     """Rows of :data:`NUMBER_COLUMNS` of one plant for the numbers of :func:`number_specs`:
     Table IV's energies (``method``, as :func:`replicate.paper.tables.table4`) and the
     disturbance ratios (:func:`replicate.paper.metrics.disturbance_ratio`); NaN for a run the plant
-    diverged in."""
+    did not complete (``failed``: its runs, A-LOCK-8)."""
     rows = []
     for rid, kind, runs, start in specs:
         for run in runs:
-            if run in diverged:
+            if run in failed:
                 rows.append((study, plant, rid, run, np.nan))
                 continue
             df = ctx.trajectories[run]
@@ -231,7 +241,7 @@ def run_shard(cfg: dict, tables: dict, gains: dict[str, str], arm, claims, *,
         table = pd.concat([tables[n] for n in names], ignore_index=True)
         study = np.repeat(np.asarray(names, dtype=object), [len(tables[n]) for n in names])
         hardware = _hardware(sections, study)
-        results = {}
+        results, outcomes = {}, {}
         for e, c in RUNS:
             files = {k: gains[v] for k, v in run_gains(e, c).items()}
             metrics, res = run_batch(e, c, cfg, files, arm, table, record="full",
@@ -240,11 +250,12 @@ def run_shard(cfg: dict, tables: dict, gains: dict[str, str], arm, claims, *,
             metrics["last_phase"] = last_phase(res)
             out["study_metrics"].append(metrics)
             results[(e, c)] = res
+            outcomes[(e, c)] = metrics["outcome"].to_numpy()
         ids = table["plant"].to_numpy()
         for i in range(len(table)):
-            ctx, diverged = _context(results, i, mats, boundary)
-            c_rows += claim_rows(claims, ctx, diverged, cfg["compare"], study[i], int(ids[i]))
-            n_rows += number_rows(specs, ctx, diverged, cfg["compare"]["energy_method"],
+            ctx, failed = _context(results, i, mats, boundary, outcomes)
+            c_rows += claim_rows(claims, ctx, failed, cfg["compare"], study[i], int(ids[i]))
+            n_rows += number_rows(specs, ctx, failed, cfg["compare"]["energy_method"],
                                   study[i], int(ids[i]))
         keep = np.flatnonzero((study == MAIN_STUDY) & (ids < band_plants))
         out["band"] += _band(results, ids, keep)

@@ -30,6 +30,9 @@ import numpy as np
 __all__ = ["VERDICTS", "CONCLUSIONS", "wilson", "summarize", "conclusion", "claim_fractions",
            "number_ranges"]
 
+FAILED_SUFFIXES = (" diverged", " never_locked", " off_target")
+"""The endings of a claim's problem when an input run did not complete (A-LOCK-8)."""
+
 VERDICTS = ("supported", "not supported", "not evaluated")
 """The verdicts of :func:`replicate.paper.claims.evaluate_claims`."""
 
@@ -101,7 +104,9 @@ def claim_fractions(claims, nominal: dict[str, str], confidence: float,
     Columns: ``study, claim, nominal, plants, evaluated, holds, fraction, low, high,
     diverged, conclusion``: ``fraction`` = holds / evaluated with its Wilson interval
     (``low``, ``high``); ``diverged`` counts the plants not evaluated because an input run
-    diverged; ``conclusion`` compares with the nominal verdict (:func:`conclusion`).
+    diverged, ``not_completed`` those because an input run did not complete (diverged,
+    never locked or off target: A-LOCK-8, counted apart, never evaluated); ``conclusion``
+    compares with the nominal verdict (:func:`conclusion`).
     """
     import pandas as pd
 
@@ -116,6 +121,7 @@ def claim_fractions(claims, nominal: dict[str, str], confidence: float,
                      "evaluated": n, "holds": k, "fraction": k / n if n else math.nan,
                      "low": lo, "high": hi,
                      "diverged": int(g["problem"].str.endswith(" diverged").sum()),
+                     "not_completed": int(g["problem"].str.endswith(FAILED_SUFFIXES).sum()),
                      "conclusion": conclusion(nom, agree, n, confidence, unchanged_fraction)})
     return pd.DataFrame(rows)
 
@@ -127,7 +133,8 @@ def number_ranges(numbers, paper: dict[str, float], nominal: dict[tuple[str, str
     Columns: ``study, id, run, paper, nominal, n, n_finite, n_inf, n_nan, median, low,
     high, inside``; ``inside`` is ``low <= paper <= high`` (the range of ``pct``
     percentiles); ``nominal`` the value of the paper-figure run (nominal plant, exact I/O).
-    NaN values are the plants that diverged in the run.
+    NaN values are the plants that did not complete the run (A-LOCK-8): ``n_finite`` of
+    ``n`` completed.
     """
     import pandas as pd
 
