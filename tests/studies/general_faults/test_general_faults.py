@@ -150,11 +150,13 @@ def test_joint_2_through_the_general_path_is_the_paper_run_game_theory(scenario,
 
         synth_game_theory(["--phase", ph, "--params", json.dumps(cfg["game_theory"][ph]),
                            "--out", gains[ph]])
-    paper, _ = run_experiment(GF.SCENARIO_BASE[scenario], "game_theory", cfg, gains, arm)
+    paper, pmeta = run_experiment(GF.SCENARIO_BASE[scenario], "game_theory", cfg, gains, arm)
     general, meta = run_fault(2, scenario, "game_theory", cfg, gains, arm,
                               cfg["general_faults"]["divergence"])
     _frames_equal(general, paper)
     assert meta["diverged_at_s"] is None
+    # the same lock and task outcome (A-LOCK-5) through both paths
+    assert (meta["outcome"], meta["lock_time_s"]) == (pmeta["outcome"], pmeta["lock_time_s"])
 
 
 @pytest.mark.parametrize("scenario", ["no_brakes", "brakes"])

@@ -27,6 +27,7 @@ from replicate.paper.claims import Context, load_claims
 from replicate.paper.experiments import run_experiment
 from replicate.paper.report import REFERENCE_DIR
 from replicate.simulation.hardware import Hardware
+from replicate.simulation.outcome import OUTCOME_COLUMNS
 from replicate.studies.robustness.grouped_io import GroupedHardware
 from replicate.studies.robustness.runs import run_batch
 from replicate.studies.robustness.shard import (
@@ -81,17 +82,27 @@ def test_grouped_io_gives_each_plant_its_own_studys_run(batch_gains):  # noqa: F
 def test_the_nominal_plant_gives_the_paper_figure_runs_claims_and_numbers(batch_gains):  # noqa: F811,E501
     """Every item off: the study's plant is Table I with exact I/O, so its claims and numbers
     are those of the single-plant runs evaluated by the comparison's own functions."""
-    off = merge(item_section(CFG["robustness"], []), {"study": {"item_studies": {}}})
+    # the short runs end before they settle: a wide band lets them complete (A-LOCK-5), so
+    # that their claims are evaluated
+    off = merge(item_section(CFG["robustness"], []), {"study": {"item_studies": {}},
+                                                      "settling_band_deg": 60.0})
     cfg = merge(CFG, {"robustness": off})
     cfg["robustness"]["study"]["item_studies"] = {}
     assert list(study_sections(cfg["robustness"])) == [MAIN_STUDY]
     table = sample_plants(off, ARM, 1, 5)
     out = run_shard(_slice(cfg), {MAIN_STUDY: table}, batch_gains, ARM, CLAIMS, band_plants=1)
     ctx = Context(gains={gains_key(p): io.read_gains(batch_gains[p]) for p in all_gains()})
+    failed = {}  # A-LOCK-8: the single-plant runs that did not complete are counted apart
     for e, c in RUNS:
-        ctx.trajectories[f"{e}/{c}"] = run_experiment(e, c, cfg, gains_of(batch_gains, e, c),
-                                                      ARM)[0]
-    want = pd.DataFrame(claim_rows(CLAIMS, ctx, [], cfg["compare"], MAIN_STUDY, 0),
+        frame, meta = run_experiment(e, c, cfg, gains_of(batch_gains, e, c), ARM)
+        if meta["outcome"] == "completed":
+            ctx.trajectories[f"{e}/{c}"] = frame
+        else:
+            failed[f"{e}/{c}"] = meta["outcome"]
+    m = out["study_metrics"]
+    assert {f"{e}/{c}": o for e, c, o in zip(m["experiment"], m["controller"], m["outcome"],
+                                             strict=True) if o != "completed"} == failed
+    want = pd.DataFrame(claim_rows(CLAIMS, ctx, failed, cfg["compare"], MAIN_STUDY, 0),
                         columns=out["claims"].columns)
     got = out["claims"]
     assert got["verdict"].tolist() == want["verdict"].tolist()
@@ -99,7 +110,7 @@ def test_the_nominal_plant_gives_the_paper_figure_runs_claims_and_numbers(batch_
     vals = [c for c in got if c.startswith("value_")]
     np.testing.assert_allclose(got[vals].to_numpy(float), want[vals].to_numpy(float),
                                rtol=1e-9, atol=1e-9)
-    nums = number_rows(number_specs(cfg["experiments"]), ctx, [],
+    nums = number_rows(number_specs(cfg["experiments"]), ctx, failed,
                        cfg["compare"]["energy_method"], MAIN_STUDY, 0)
     np.testing.assert_allclose(out["numbers"]["value"], [r[4] for r in nums], rtol=1e-9)
     assert not out["study_metrics"]["diverged"].any()
@@ -195,7 +206,9 @@ def test_an_unstable_gain_is_flagged_diverged_by_the_study_not_crashed(unstable_
     cl = unstable_study["claims"]
     via = cl[cl["claim"].isin(["C-VIA-1", "C-VIA-2"])]
     assert (via["verdict"] == "not evaluated").all()
-    assert (via["problem"] == "fully_actuated/game_theory diverged").all()
+    named = via["problem"].str.fullmatch(
+        r"fully_actuated/(game_theory|quasi_lpv) (diverged|never_locked|off_target)")
+    assert named.all() and (via["problem"] == "fully_actuated/game_theory diverged").any()
     num = unstable_study["numbers"]
     dr = num[(num["id"] == "DR-VI-A") & (num["run"] == "fully_actuated/game_theory")]
     assert dr["value"].isna().all()
@@ -206,7 +219,7 @@ def test_the_contract_table_has_exactly_its_columns(unstable_study):
     assert list(m.columns) == ["plant", "experiment", "controller", "diverged",
                                "final_error_deg", "rms_error_deg", "settling_time_s",
                                "energy_Nms", "max_torque_Nm", "max_torque_rate_Nm_s",
-                               "saturated_s", "outside_box_s"]
+                               "saturated_s", "outside_box_s", *OUTCOME_COLUMNS]
     assert len(m) == 3 * len(RUNS) and m["plant"].tolist() == sorted(m["plant"])
     assert not set(ITEMS) & set(m.columns)
 
