@@ -50,7 +50,10 @@ def _sim_params(cfg: dict, experiment: str) -> str:
     # the same slice as workflow/rules/common.smk::simulation_params
     return json.dumps({"experiments": {experiment: cfg["experiments"][experiment]},
                        "simulation": cfg["simulation"], "plant": cfg["plant"],
-                       "brakes": cfg["brakes"]}, sort_keys=True)
+                       "brakes": cfg["brakes"],
+                       "robustness": {k: cfg["robustness"][k]
+                                      for k in ("divergence", "settling_band_deg")}},
+                      sort_keys=True)
 
 
 @pytest.fixture(scope="module")
