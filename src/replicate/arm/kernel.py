@@ -41,7 +41,7 @@ except ImportError:  # pragma: no cover - numba is a declared dependency
         return fn
 
 __all__ = ["PARAMETER_ROW", "inertia_entries", "coriolis_coefficients", "coriolis_entries",
-           "coriolis_torque", "accelerations"]
+           "accelerations"]
 
 PARAMETER_ROW = ("m1", "m2", "m3", "I1", "I2", "I3", "L1", "L2", "lc1", "lc2", "lc3",
                  "F1", "F2", "F3")
@@ -108,25 +108,17 @@ def coriolis_entries(a, b, c, d1, d2, d3):
 
 
 @register_jitable
-def coriolis_torque(a, b, c, d1, d2, d3):
-    """``C(q, dq) dq``, the Coriolis and centripetal torque (3 values, N m)."""
-    c11, c12, c13, c21, c22, c23, c31, c32 = coriolis_entries(a, b, c, d1, d2, d3)
-    return (c11 * d1 + c12 * d2 + c13 * d3,
-            c21 * d1 + c22 * d2 + c23 * d3,
-            c31 * d1 + c32 * d2)
-
-
-@register_jitable
 def accelerations(cos2, cos3, cos23, s2, s3, s23, d1, d2, d3, t1, t2, t3, p):
     """``M^-1 (tau - C dq - F dq)`` of eq. (1) with G = 0 (A-MODEL-2): the free arm's joint
     accelerations under joint torque ``(t1, t2, t3)``, by a cofactor solve of the symmetric
     3x3 system."""
     a, b, cc, d, e, f = inertia_entries(cos2, cos3, cos23, p)
     ha, hb, hc = coriolis_coefficients(s2, s3, s23, p)
-    cq1, cq2, cq3 = coriolis_torque(ha, hb, hc, d1, d2, d3)
-    r1 = t1 - cq1 - p[11] * d1
-    r2 = t2 - cq2 - p[12] * d2
-    r3 = t3 - cq3 - p[13] * d3  # G = 0 (A-MODEL-2)
+    c11, c12, c13, c21, c22, c23, c31, c32 = coriolis_entries(ha, hb, hc, d1, d2, d3)
+    # tau - C dq - F dq (C33 = 0)
+    r1 = t1 - (c11 * d1 + c12 * d2 + c13 * d3) - p[11] * d1
+    r2 = t2 - (c21 * d1 + c22 * d2 + c23 * d3) - p[12] * d2
+    r3 = t3 - (c31 * d1 + c32 * d2) - p[13] * d3  # G = 0 (A-MODEL-2)
     k11, k12, k13 = d * f - e * e, cc * e - b * f, b * e - cc * d
     k22, k23, k33 = a * f - cc * cc, b * cc - a * e, a * d - b * b
     det = a * k11 + b * k12 + cc * k13
