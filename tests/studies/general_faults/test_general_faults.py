@@ -327,7 +327,9 @@ def _fake_run(final_error_deg: float, diverged: bool = False):
             **{f"tau{j}": np.full_like(t, 0.1) for j in (1, 2, 3)},
             "phase": ["AAA"] * len(t)}
     return pd.DataFrame(cols), {"diverged_at_s": 9.0 if diverged else None,
-                                "events": [{"t": 0.0, "phase": "AAA"}]}
+                                "events": [{"t": 0.0, "phase": "AAA"}],
+                                "outcome": "diverged" if diverged else "never_locked",
+                                "lock_time_s": float("nan")}
 
 
 def test_matrix_flags_undesigned_cases_and_reads_each_run(monkeypatch):
@@ -355,6 +357,8 @@ def test_matrix_flags_undesigned_cases_and_reads_each_run(monkeypatch):
         "quasi_lpv"}
     assert (flagged["note"] == "not designed: reason X").all()
     assert flagged["stable"].isna().all()
+    assert (flagged["outcome"] == "").all() and flagged["lock_time_s"].isna().all()
+    assert set(m.loc[m["designed"], "outcome"]) == {"diverged", "never_locked"}  # A-LOCK-5
     q3 = m[(m.fault_joint == 3) & (m.controller == "quasi_lpv")]
     assert q3["note"].str.endswith("; AAP_u not certified (max eig 0.25)").all()
     e = m[(m.fault_joint == 2) & (m.scenario == "brakes") & (m.controller == "quasi_lpv")]

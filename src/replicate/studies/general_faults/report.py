@@ -49,8 +49,9 @@ __all__ = ["MATRIX_COLUMNS", "run_metrics", "envelope_note", "result_matrix",
 
 MATRIX_COLUMNS = ("fault_joint", "controller", "brakes", "scenario", "designed", "stable",
                   "final_error_deg", "max_torque_Nm", "energy_Nms", "time_to_set_point_s",
-                  "note")
-"""Columns of ``results/general_faults/matrix.csv``."""
+                  "note", "outcome", "lock_time_s")
+"""Columns of ``results/general_faults/matrix.csv`` (``outcome``, ``lock_time_s``: the run's
+task outcome, A-LOCK-5; empty and NaN for a run not designed)."""
 
 
 def run_metrics(df, meta: dict, qf, t_fault: float, band: float, speed_band: float) -> dict:
@@ -105,7 +106,7 @@ def result_matrix(runs: dict, cfg: dict, design_notes: dict | None = None):
                        if (controller, p) in NOT_DESIGNED}
             row.update(stable=None, final_error_deg=math.nan, max_torque_Nm=math.nan,
                        energy_Nms=math.nan, time_to_set_point_s=math.nan,
-                       note="; ".join(sorted(reasons)))
+                       note="; ".join(sorted(reasons)), outcome="", lock_time_s=math.nan)
         else:
             frame, meta = runs[(joint, scenario, controller)]
             row.update(run_metrics(frame, meta, np.radians(exp["qf_deg"]),
@@ -120,6 +121,8 @@ def result_matrix(runs: dict, cfg: dict, design_notes: dict | None = None):
             if meta.get("diverged_at_s") is not None:
                 notes.insert(0, f"diverged at {meta['diverged_at_s']:.2f} s")
             row["note"] = "; ".join(n for n in notes if n)
+            row["outcome"] = meta.get("outcome", "")  # A-LOCK-5
+            row["lock_time_s"] = float(meta.get("lock_time_s", math.nan))
         rows.append(row)
     return pd.DataFrame(rows, columns=list(MATRIX_COLUMNS))
 
