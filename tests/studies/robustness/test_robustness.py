@@ -293,5 +293,5 @@ def test_the_section_states_design_claims_divergences_and_near_bounds_plainly():
             "underactuated/game_theory alone 1, both runs 1.") in text
     nums = next(x for x in lines if x.startswith("- **Numbers**"))
     # the 5 % bound 0.3000105 must not print as the paper's 0.3; the survivors are said
-    assert "range 0.30001-0.30002, over the 2 of 4 plants that did not diverge" in nums
+    assert "range 0.30001-0.30002, over the 2 of 4 plants that completed the run" in nums
     assert "| C-G | supported | 4/4" in text and "independent of the plant |" in text

@@ -223,9 +223,9 @@ def _near(x: float, ref: float) -> str:
 
 def _numbers_statement(m) -> list[str]:
     """Which of the paper's numbers fall inside the plants' range (over the plants that
-    did not diverge in the run: how many is said where some did)."""
+    completed the run, A-LOCK-8: how many is said where some did not)."""
     def over(r) -> str:
-        text = (f", over the {r['n_finite']} of {r['n']} plants that did not diverge"
+        text = (f", over the {r['n_finite']} of {r['n']} plants that completed the run"
                 if r["n_nan"] else "")
         return text + (f"; infinite on {r['n_inf']} plants" if r["n_inf"] else "")
 
