@@ -33,19 +33,22 @@ from collections.abc import Callable
 
 import numpy as np
 
+from replicate.arm.fault_partition import GENERAL_PARTITIONS
+from replicate.arm.faults import FAULT_PHASES
 from replicate.arm.model import ArmParameters
 from replicate.arm.plant import plant_parameters
 from replicate.arm.trajectory import Quintic
 from replicate.core.vocabulary import (
     AAA,
-    APA_L,
-    APA_U,
     BRAKE_PHASE,
     CONTROLLER_MODULES,
     EXPERIMENTS,
     RUNS,
 )
 from replicate.paper.metrics import disturbance_ratio
+from replicate.simulation.batch import Divergence
+from replicate.simulation.lock import LockRule, Unlock
+from replicate.simulation.outcome import run_outcome
 from replicate.simulation.simulate import (
     AfterDuration,
     AtTime,
@@ -60,7 +63,7 @@ from replicate.simulation.simulate import (
 )
 
 __all__ = ["build_simulation", "controller_factory", "disturbance", "disturbance_ratios",
-           "run_experiment"]
+           "fault_phases", "outcome_record", "run_experiment"]
 
 TIME_BASES = ("absolute", "shifted")
 """The two readings of the disturbance's time base (A-EXP-1)."""
@@ -82,60 +85,85 @@ def disturbance(d: dict, time_base: str | None = None) -> Disturbance:
     )
 
 
-def _settled(exp: dict, qf: np.ndarray, min_duration: float) -> JointSettled:
-    # A-EXP-3: the passive joint 2 "has reached the set point"
-    return JointSettled(
-        joint=1,
-        target=float(qf[1]),
-        pos_tol=math.radians(exp["settle_tol_deg"]),
-        vel_tol=math.radians(exp["settle_tol_deg_s"]),
-        min_duration=min_duration,
-    )
+def _replan(qf, durations, phase: str) -> Replan:
+    """A new quintic for ``phase``: its q_c get ``durations`` in order, the other joint is
+    held (and takes the first duration), as the paper's (T, T, T') for APA."""
+    part = GENERAL_PARTITIONS[phase]
+    dur = [float(durations[0])] * 3
+    for k, j in enumerate(part.controlled):
+        dur[j] = float(durations[k])
+    hold = tuple(j for j in range(3) if j not in part.controlled)
+    return Replan(target=qf, durations=tuple(dur), hold=hold)
 
 
-def _apa_phases(exp: dict, qf: np.ndarray, ctrl, replan_first: bool, first_ref=None,
-                t_start: float = 0.0):
-    """Phases APA_u (q_c = [q2, q3]) then APA_l (q_c = [q1, q3], joint 2 locked).
+def _lock_cycles(exp: dict, qf: np.ndarray, ctrl, joint: int, first: tuple, again: tuple,
+                 locked_ref) -> list[Phase]:
+    """The passive ``joint`` (1-based) unlocked until it has reached its set point by the
+    experiment's lock rule (:class:`~replicate.simulation.lock.LockRule`, A-EXP-3,
+    A-LOCK-1 to -4), then locked; under ``retry`` the pair repeats while the locked joint
+    is off target (VII-A's switching between the sets), at most ``max_cycles`` times.
 
-    APA_u lasts at least until its reference has arrived (A-EXP-3): ``T1`` for a new
-    quintic, or the rest of the running reference ``first_ref`` after ``t_start``.
+    ``first`` and ``again`` are ``(reference, min_duration)`` of the first and of a
+    repeated unlocked phase; ``locked_ref`` is the locked phase's reference.
     """
+    rule = LockRule.from_experiment(exp)
+    unl, lck = FAULT_PHASES[joint]
+    j0, target = joint - 1, float(qf[joint - 1])
+    c_unl, c_lck = ctrl(unl), ctrl(lck)
+    out = []
+    for k in range(rule.cycles):
+        ref, min_duration = first if k == 0 else again
+        last = k == rule.cycles - 1
+        out += [Phase(unl, c_unl, reference=ref,
+                      until=JointSettled(j0, target, rule, min_duration)),
+                Phase(lck, c_lck, reference=locked_ref, locked=(j0,),
+                      until=None if last else Unlock(j0, target, rule))]
+    return out
+
+
+def _passive_phases(exp: dict, qf: np.ndarray, ctrl, joint: int, first_ref=None,
+                    t_start: float = 0.0) -> list[Phase]:
+    """The passive ``joint`` (1-based) unlocked, then locked: APA_u (q_c = [q2, q3]) then
+    APA_l (q_c = [q1, q3], joint 2 locked) for joint 2, as Section III orders them.
+
+    The unlocked phase lasts at least until its reference has arrived (A-EXP-3): ``T1``
+    for a new quintic, or the rest of the running reference ``first_ref`` after
+    ``t_start``. The locked phase replans to ``qf`` with ``T2``; a repeated unlocked phase
+    (``retry``) replans with ``T1``.
+    """
+    unl, lck = FAULT_PHASES[joint]
     T1, T2 = exp["phase1_durations_s"], exp["phase2_durations_s"]
-    if replan_first:
-        ref1 = Replan(target=qf, durations=(T1[0], T1[0], T1[1]), hold=(0,))
-        min1 = max(T1)
-    else:
-        ref1, min1 = first_ref, max(0.0, first_ref.trajectory.end_time - t_start)
-    ref2 = Replan(target=qf, durations=(T2[0], T2[0], T2[1]), hold=(1,))
-    return [
-        Phase(APA_U, ctrl(APA_U), reference=ref1, until=_settled(exp, qf, min1)),
-        Phase(APA_L, ctrl(APA_L), reference=ref2, locked=(1,)),
-    ]
+    again = (_replan(qf, T1, unl), max(T1))
+    first = again if first_ref is None else (
+        first_ref, max(0.0, first_ref.trajectory.end_time - t_start))
+    return _lock_cycles(exp, qf, ctrl, joint, first, again, _replan(qf, T2, lck))
 
 
-def _fault_phases(name: str, exp: dict, q0, qf, ctrl) -> tuple[list[Phase], tuple]:
-    """AAA until the fault of joint 2, then the experiment's reconfiguration."""
+def fault_phases(name: str, exp: dict, q0, qf, ctrl, joint: int) -> list[Phase]:
+    """The phases of fault experiment ``name`` with a fault of ``joint`` (1-based): AAA
+    until the fault, then the experiment's reconfiguration (joint 2: the paper's runs).
+
+    ``fault_no_brakes``: the unlocked controller takes over the running reference
+    (A-EXP-4); ``fault_brakes``: all joints locked for ``t_f`` first, then new quintics;
+    ``markov_fault``: the Markov chain keeps the reference (Section VII-C).
+    """
     t_fault = float(exp["fault_time_s"])
     ref = FixedReference(Quintic(q0, qf, exp["durations_s"]))
     aaa = Phase(AAA, ctrl(AAA), reference=ref, until=AtTime(t_fault))
-    faults = (Fault(joint=int(exp["fault_joint"]) - 1, time=t_fault),)
     if name == "fault_no_brakes":
-        # A-EXP-4: the APA_u controller takes over the running reference
-        return [aaa, *_apa_phases(exp, qf, ctrl, replan_first=False, first_ref=ref,
-                                  t_start=t_fault)], faults
+        return [aaa, *_passive_phases(exp, qf, ctrl, joint, first_ref=ref, t_start=t_fault)]
     if name == "fault_brakes":
         brake = Phase(BRAKE_PHASE, None, locked=(0, 1, 2),
                       until=AfterDuration(exp["brake_time_s"]))
-        return [aaa, brake, *_apa_phases(exp, qf, ctrl, replan_first=True)], faults
-    # markov_fault: the Markov chain keeps the reference (Section VII-C)
-    return [aaa,
-            Phase(APA_U, ctrl(APA_U), reference=ref,
-                  until=_settled(exp, qf, max(0.0, ref.trajectory.end_time - t_fault))),
-            Phase(APA_L, ctrl(APA_L), reference=ref, locked=(1,))], faults
+        return [aaa, brake, *_passive_phases(exp, qf, ctrl, joint)]
+    if name != "markov_fault":
+        raise ValueError(f"experiment = {name!r}: not a fault experiment")
+    rest = max(0.0, ref.trajectory.end_time - t_fault)
+    return [aaa, *_lock_cycles(exp, qf, ctrl, joint, (ref, rest), (ref, 0.0), ref)]
 
 
 def build_simulation(name: str, cfg: dict, ctrl: Callable[[str], object],
-                     arm: ArmParameters) -> Simulation:
+                     arm: ArmParameters, *, fault_joint: int | None = None) -> Simulation:
     """Build the simulation of experiment ``name``.
 
     Parameters
@@ -150,6 +178,9 @@ def build_simulation(name: str, cfg: dict, ctrl: Callable[[str], object],
     arm : ArmParameters
         Table I, the controllers' nominal model; the true plant is ``arm`` perturbed by
         the ``plant`` section (:func:`replicate.arm.plant.plant_parameters`).
+    fault_joint : int, optional
+        The faulty joint (1-based) of a fault experiment; default the experiment's
+        ``fault_joint`` (2, the paper's). The general-fault study sets it.
     """
     if name not in EXPERIMENTS:
         raise ValueError(f"experiment = {name!r}: expected one of {', '.join(EXPERIMENTS)}")
@@ -169,11 +200,15 @@ def build_simulation(name: str, cfg: dict, ctrl: Callable[[str], object],
         return Simulation(phases=[Phase(AAA, ctrl(AAA), reference=ref)], configuration="AAA",
                           disturbance=disturbance(exp["disturbance"]), **common)
     if name == "underactuated":
-        return Simulation(phases=_apa_phases(exp, qf, ctrl, replan_first=True),
+        return Simulation(phases=_passive_phases(exp, qf, ctrl, 2),
                           configuration="APA", disturbance=disturbance(exp["disturbance"]),
                           **common)
-    phases, faults = _fault_phases(name, exp, q0, qf, ctrl)
-    return Simulation(phases=phases, configuration="AAA", faults=faults, **common)
+    joint = int(exp["fault_joint"]) if fault_joint is None else int(fault_joint)
+    if joint not in FAULT_PHASES:
+        raise ValueError(f"fault_joint = {joint!r}: expected one of {list(FAULT_PHASES)}")
+    faults = (Fault(joint=joint - 1, time=float(exp["fault_time_s"])),)
+    return Simulation(phases=fault_phases(name, exp, q0, qf, ctrl, joint),
+                      configuration="AAA", faults=faults, **common)
 
 
 def controller_factory(controller: str, gains: dict[str, str],
@@ -222,6 +257,22 @@ def disturbance_ratios(frame, dist_cfg: dict) -> dict:
     return out
 
 
+def outcome_record(sim: Simulation, result, exp: dict, rob: dict | None,
+                   divergence: Divergence | None = None) -> dict:
+    """The run's task outcome (A-LOCK-5) with the robustness study's divergence limits and
+    settling band (``robustness.divergence``, ``robustness.settling_band_deg``), so that a
+    nominal run and a batched plant are judged alike; without them only a non-finite state
+    diverges and the band is the lock tolerance. ``divergence`` overrides the limits."""
+    if rob is None:
+        div, band = None, math.radians(exp.get("settle_tol_deg", 1.0))
+    else:
+        div, band = Divergence.from_config(rob), math.radians(rob["settling_band_deg"])
+    div = divergence or div
+    out = run_outcome(sim, result.frame, result.events, _rad(exp["qf_deg"]), band, div)
+    out["lock_rule"] = exp.get("lock_rule", "tolerance")
+    return out
+
+
 def run_experiment(name: str, controller: str, cfg: dict, gains: dict[str, str],
                    arm: ArmParameters):
     """Simulate ``name`` with ``controller``; return ``(frame, metadata)``.
@@ -241,6 +292,7 @@ def run_experiment(name: str, controller: str, cfg: dict, gains: dict[str, str],
             "Ts": sim.Ts, "substeps": sim.substeps, "simulate_time_s": elapsed,
             "plant": cfg["plant"]}
     exp = cfg["experiments"][name]
+    meta.update(outcome_record(sim, result, exp, cfg.get("robustness")))
     if EXPERIMENTS[name].disturbance:
         meta["disturbance"] = exp["disturbance"]
         meta["disturbance_ratio"] = disturbance_ratios(frame, exp["disturbance"])
