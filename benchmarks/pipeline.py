@@ -21,13 +21,17 @@ Riccati iteration vs the LMI method on the Markov design (benchmarks/markov.py),
 project's simulator vs python-control (benchmarks/simulator.py).
 
 Run ``python benchmarks/pipeline.py [--skip-others]``; it prints a table and writes the
-"pipeline" section of benchmarks/results.md.
+"pipeline" section of benchmarks/results.md. ``python benchmarks/pipeline.py --noop DIR``
+only times the parse of the workflow in the completed workspace ``DIR`` (a repository or
+a copy after ``snakemake --cores 2``): ``snakemake -n --cores 1`` and the no-op rerun
+``snakemake --cores 2``, each repeated (median and all values printed), nothing written.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import os
 import re
 import shutil
 import subprocess
@@ -42,7 +46,7 @@ sys.path.insert(0, str(ROOT))
 
 from tests.workspace import copy_workflow, workflow_env  # noqa: E402
 
-TARGETS = {"cold": 120.0, "noop": 3.0, "figure": 15.0, "experiment_8s": 1.0}
+TARGETS = {"cold": 120.0, "noop": 2.0, "figure": 15.0, "experiment_8s": 1.0}
 """Targets on the 2-core machine, in s."""
 
 
@@ -183,6 +187,25 @@ def run_pipeline(keep: bool = False) -> dict:
     return res
 
 
+def time_noop(repo: Path, repeat: int = 5) -> dict:
+    """Wall times of ``snakemake -n --cores 1`` and of ``snakemake --cores 2`` (the no-op
+    rerun) in the completed workspace ``repo``; each run ``repeat`` times after one warm-up
+    (which also leaves the parse-time checks' markers of a first parse)."""
+    import statistics
+
+    res = {}
+    for label, args in (("dry run `snakemake -n --cores 1`", ("-n", "--cores", "1")),
+                        ("no-op rerun `snakemake --cores 2`", ("--cores", "2"))):
+        _, out = snakemake(repo, *args)
+        if jobs_run(out):
+            raise RuntimeError(f"{repo} is not a completed workspace: {label} runs jobs")
+        times = [snakemake(repo, *args)[0] for _ in range(repeat)]
+        res[label] = {"median": statistics.median(times), "times": times}
+        print(f"{label}: median {statistics.median(times):.2f} s "
+              f"({', '.join(f'{t:.2f}' for t in times)})", flush=True)
+    return res
+
+
 def others() -> dict:
     """Output of the other benchmark scripts (each optional), run as they are documented.
 
@@ -303,7 +326,15 @@ def main(argv=None) -> int:
                     help="do not run the solver and simulator comparisons")
     ap.add_argument("--keep", action="store_true", help="keep the temporary copy")
     ap.add_argument("--no-write", action="store_true", help="do not update results.md")
+    ap.add_argument("--noop", type=Path, metavar="DIR",
+                    help="only time the parse (dry run, no-op rerun) in a completed workspace")
+    ap.add_argument("--repeat", type=int, default=5, help="repetitions of --noop timings")
     args = ap.parse_args(argv)
+    if args.noop:
+        print(f"Machine: {simulator.machine() if simulator else 'unknown'}; load average "
+              f"{os.getloadavg()[0]:.1f} at the start")
+        time_noop(args.noop.resolve(), args.repeat)
+        return 0
     res = run_pipeline(keep=args.keep)
     other = None if args.skip_others else others()
     text = report(res, other)

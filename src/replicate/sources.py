@@ -38,6 +38,7 @@ PACKAGE_ROOT = Path(__file__).resolve().parent
 """Folder of the installed package (``src/replicate`` in an editable install)."""
 
 
+@cache  # the workflow asks for the same modules many times at DAG-build time
 def module_file(name: str) -> Path:
     """Source file of the package module ``name`` (``replicate.x.y``)."""
     parts = name.split(".")
@@ -50,6 +51,7 @@ def module_file(name: str) -> Path:
     raise ValueError(f"module {name!r}: no source file under {PACKAGE_ROOT}")
 
 
+@cache
 def _is_module(name: str) -> bool:
     try:
         module_file(name)
@@ -81,6 +83,7 @@ def _imports(nodes, name: str, is_pkg: bool) -> set[str]:
     return {m for m in found if _is_module(m)}
 
 
+@cache
 def _tree(name: str) -> tuple[ast.Module, bool]:
     path = module_file(name)
     return ast.parse(path.read_text(encoding="utf-8"), filename=str(path)), \

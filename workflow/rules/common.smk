@@ -51,10 +51,52 @@ def _path(p):
     return rel if not rel.startswith("..") else str(p)
 
 
+def _package_digest():
+    """SHA-256 of the package's location and of every one of its source files."""
+    import hashlib
+    from pathlib import Path
+
+    from replicate.sources import PACKAGE_ROOT
+
+    h = hashlib.sha256(str(PACKAGE_ROOT).encode())
+    for path in sorted(Path(PACKAGE_ROOT).rglob("*.py")):
+        h.update(b"\0".join([b"", str(path).encode(), path.read_bytes()]))
+    return h.hexdigest()
+
+
+PACKAGE_DIGEST = _package_digest()
+CHECKS_DIR = os.path.join(".snakemake", "replicate")
+"""Parse-time results cached on their inputs' hash (issue 24: the no-op rerun parses the
+workflow; the static import analysis and the variants' validation were most of it)."""
+_CODE_FILE = os.path.join(CHECKS_DIR, f"code-{PACKAGE_DIGEST}.json")
+try:
+    with open(_CODE_FILE, encoding="utf-8") as _fh:
+        _CODE = json.load(_fh)
+except (OSError, ValueError):
+    _CODE = {}
+_CODE_KEPT = [_CODE_FILE] if _CODE else []
+
+
 def code(command, *extra_modules):
     """The package source files that `command` imports (replicate.sources): declared as
-    each rule's `code` input, so that editing a module reruns exactly the jobs using it."""
-    return [_path(p) for p in command_sources(*command_function(command), *extra_modules)]
+    each rule's `code` input, so that editing a module reruns exactly the jobs using it.
+    The answer is a function of the package's sources alone, so it is kept in
+    .snakemake/replicate/code-<PACKAGE_DIGEST>.json (a changed module gives a new digest)."""
+    key = "\0".join((command, *extra_modules))
+    if key not in _CODE:
+        _CODE[key] = [str(p) for p in command_sources(*command_function(command),
+                                                       *extra_modules)]
+        os.makedirs(CHECKS_DIR, exist_ok=True)
+        if not _CODE_KEPT:  # the first entry of this digest: drop older digests' files
+            for name in os.listdir(CHECKS_DIR):
+                if name.startswith("code-") and name.endswith(".json"):
+                    os.remove(os.path.join(CHECKS_DIR, name))
+            _CODE_KEPT.append(_CODE_FILE)
+        tmp = f"{_CODE_FILE}.{os.getpid()}.tmp"
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(_CODE, fh)
+        os.replace(tmp, _CODE_FILE)  # atomic: a concurrent parse reads the old or the new
+    return [_path(p) for p in _CODE[key]]
 
 
 def simulation_gains(wildcards):
@@ -117,7 +159,39 @@ SENS_VARIANTS = S.select(
     S.variants(S.load_registry(config["sensitivity"]["registry"]), config,
                {r["id"]: json.loads(r["params"]) for r in _reference_rows("claims.csv")}),
     config["sensitivity"]["choices"])
-S.check_variants(SENS_VARIANTS, config, lambda c: validate_config(c, workflow.basedir))
+
+
+def checked_once(name, check, *files):
+    """Run ``check()`` unless it passed before on the same inputs: the configuration, the
+    given files and the package's sources (a marker named by their SHA-256 in
+    .snakemake/replicate/). A parse-time check that is a pure function of those inputs thus
+    costs nothing on a no-op rerun, and a changed input checks again before any job runs."""
+    import hashlib
+
+    h = hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode())
+    h.update(PACKAGE_DIGEST.encode())
+    for path in files:
+        with open(path, "rb") as fh:
+            h.update(b"\0".join([b"", str(path).encode(), fh.read()]))
+    marker = os.path.join(CHECKS_DIR, f"{name}-{h.hexdigest()}")
+    if os.path.isfile(marker):
+        return
+    check()
+    os.makedirs(CHECKS_DIR, exist_ok=True)
+    with open(marker, "w", encoding="utf-8") as fh:
+        fh.write("passed\n")
+
+
+# Every variant's configuration is validated (schema and check_config, 46 variants: the
+# larger part of the parse time) once per set of inputs, before any job runs.
+checked_once(
+    "sensitivity-variants",
+    lambda: S.check_variants(SENS_VARIANTS, config,
+                             lambda c: validate_config(c, workflow.basedir)),
+    config["sensitivity"]["registry"], "config/schema.yaml",
+    *sorted(os.path.join(d, f) for top in ("data", "config")
+            for d, _, fs in os.walk(top) for f in fs),
+)
 SENS_CONFIGS = {SENS_DEFAULT: config, **{v.name: S.apply(config, v.overrides)
                                          for v in SENS_VARIANTS}}
 SENS_WILDCARD = "|".join(re.escape(name) for name in SENS_CONFIGS)
