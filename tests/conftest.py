@@ -57,7 +57,8 @@ def fresh_copy(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def clean_run(tmp_path_factory) -> Path:
     """One complete clean run of ``snakemake --cores 2`` in a copy of the workflow and its
-    package (shared by the workflow, report and regression tests; do not modify it)."""
+    package (shared by the workflow, report, README and regression tests; do not modify
+    it)."""
     from tests.workspace import copy_workflow, run_snakemake
 
     repo = copy_workflow(ROOT, tmp_path_factory.mktemp("clean_run") / "repo")

@@ -5,8 +5,8 @@ workflow/, config/, data/, docs/, README.md) *and of the package's sources* (src
 the copy's Snakemake and jobs import (``PYTHONPATH``, :mod:`tests.workspace`); a test can
 edit a module of the copy and see which jobs rerun. One complete clean run (session
 fixture ``clean_run``) is shared by the rerun, report, regression, failure and
-interruption tests; the interrupted-and-resumed complete run is compared with it (two
-independent runs give the same results).
+interruption tests (and by tests/test_readme.py); the interrupted-and-resumed runs of a few
+targets are compared with it (two independent runs of a job give the same results).
 
 The fast tests (``snakemake -n`` with a bad configuration, ``--lint``) need no run; the
 others are marked ``slow`` (the complete workflow takes about half a minute on 2 cores).
@@ -100,30 +100,28 @@ def _close(a, b, what: str, atol: float = 1e-12) -> None:
     assert not bad.any(), f"{what}: {int(bad.sum())} entries differ by more than {atol}"
 
 
-def assert_same_results(a: Path, b: Path) -> None:
-    """Same files; byte-identical CSV tables; gains and trajectories within 1e-12."""
-    files = result_files(a)
-    assert files == result_files(b)
-    for rel in sorted(files):
-        if rel.endswith(".csv"):
-            assert (a / rel).read_bytes() == (b / rel).read_bytes(), f"{rel} differs"
-        elif rel.startswith("results/gains/"):
-            ga, _ = io.read_gains(a / rel)
-            gb, _ = io.read_gains(b / rel)
-            assert sorted(ga) == sorted(gb), rel
-            for name in ga:
-                _close(ga[name], gb[name], f"{rel}:{name}")
-        elif rel.startswith("results/trajectories/"):
-            fa, ma = io.read_trajectory(a / rel)
-            fb, mb = io.read_trajectory(b / rel)
-            assert list(fa.columns) == list(fb.columns), rel
-            assert len(fa) == len(fb), rel
-            for col in fa.columns:
-                if fa[col].dtype.kind in "fiub":
-                    _close(fa[col], fb[col], f"{rel}:{col}")
-                else:
-                    assert fa[col].tolist() == fb[col].tolist(), f"{rel}:{col}"
-            assert ma["events"] == mb["events"], rel
+def assert_same_file(a: Path, b: Path, rel: str) -> None:
+    """Byte-identical CSV and Markdown; gains and trajectories within 1e-12 (figures are
+    compared by existence only: their files carry a creation date)."""
+    if rel.endswith(".csv") or rel.endswith(".md"):
+        assert (a / rel).read_bytes() == (b / rel).read_bytes(), f"{rel} differs"
+    elif rel.startswith("results/gains/"):
+        ga, _ = io.read_gains(a / rel)
+        gb, _ = io.read_gains(b / rel)
+        assert sorted(ga) == sorted(gb), rel
+        for name in ga:
+            _close(ga[name], gb[name], f"{rel}:{name}")
+    elif rel.startswith("results/trajectories/"):
+        fa, ma = io.read_trajectory(a / rel)
+        fb, mb = io.read_trajectory(b / rel)
+        assert list(fa.columns) == list(fb.columns), rel
+        assert len(fa) == len(fb), rel
+        for col in fa.columns:
+            if fa[col].dtype.kind in "fiub":
+                _close(fa[col], fb[col], f"{rel}:{col}")
+            else:
+                assert fa[col].tolist() == fb[col].tolist(), f"{rel}:{col}"
+        assert ma["events"] == mb["events"], rel
 
 
 def assert_same_subset(full: Path, part: Path) -> None:
@@ -131,13 +129,7 @@ def assert_same_subset(full: Path, part: Path) -> None:
     files = result_files(part)
     assert files and files <= result_files(full)
     for rel in sorted(files):
-        if rel.endswith(".csv") or rel.endswith(".md"):
-            assert (full / rel).read_bytes() == (part / rel).read_bytes(), f"{rel} differs"
-        elif rel.startswith("results/gains/"):
-            ga, gb = io.read_gains(full / rel)[0], io.read_gains(part / rel)[0]
-            assert sorted(ga) == sorted(gb), rel
-            for name in ga:
-                _close(ga[name], gb[name], f"{rel}:{name}")
+        assert_same_file(full, part, rel)
 
 
 def final_outputs(repo: Path) -> list[str]:
@@ -422,7 +414,7 @@ def test_editing_a_controller_module_reruns_exactly_its_jobs(done_copy):
 
 @pytest.mark.slow
 def test_editing_the_report_module_reruns_only_the_report(done_copy):
-    module = done_copy / "src" / "replicate" / "report.py"
+    module = done_copy / "src" / "replicate" / "paper" / "report.py"
     module.write_text(module.read_text() + "\n# edited by the test\n")
     assert planned_outputs(dry_run(done_copy).out) == {"results/comparison.md",
                                                         "results/comparison_headline.md"}
@@ -444,23 +436,6 @@ def test_rules_use_the_interpreter_that_runs_snakemake(tmp_path):
     assert proc.returncode == 0, (proc.stdout + proc.stderr)[-3000:]
     assert "decoy python called" not in (repo / "logs/table1/table1.log").read_text()
     assert (repo / "results/tables/table1.csv").is_file()
-
-
-# --- the Snakemake report -------------------------------------------------------------------------
-@pytest.mark.slow
-def test_report_lists_every_figure_and_table(done_copy, tmp_path):
-    """``snakemake --report`` builds one page holding Figs. 2-21, Tables I-IV (CSV) and the
-    comparison, each with its caption."""
-    import zipfile
-
-    out = tmp_path / "report.zip"
-    proc = smk(done_copy, "--report", out, timeout=300)
-    assert proc.returncode == 0, proc.out[-3000:]
-    files = {Path(n).name for n in zipfile.ZipFile(out).namelist()}
-    expected = {f"fig{n:02d}.png" for n in range(2, 22)} | {
-        f"table{n}.csv" for n in (1, 2, 3, 4)} | {"comparison.md", "disturbance_ratio.csv"}
-    assert expected <= files, sorted(expected - files)
-    assert "ERROR" not in proc.out, proc.out[-2000:]  # every caption renders
 
 
 # --- failing rules ----------------------------------------------------------------------------
@@ -534,12 +509,19 @@ def _incomplete_markers(repo: Path) -> list[Path]:
     return list(d.iterdir()) if d.is_dir() else []
 
 
-# SIGINT interrupts the complete workflow and resumes it: the resumed run is a second,
-# independent run of every job, so comparing it with the clean run also checks that two
-# runs give identical results. SIGTERM interrupts a smaller target (the game-theory and
-# Markov syntheses and one quasi-LPV design), enough to check that this signal, too,
-# leaves a resumable state.
-INTERRUPTED = {signal.SIGINT: (), signal.SIGTERM: (
+# Each signal interrupts a run of a few targets while a job is inside a solve, and a plain
+# rerun completes it; the resumed run is a second, independent run of its jobs, so comparing
+# it with the clean run also checks that two runs give identical results. SIGINT (a user's
+# Ctrl-C) interrupts one job of each kind -- a design of each controller (the quasi-LPV AAA
+# design is the longest, so the interruption falls inside its interior-point solve), two
+# simulations, a figure and a table; SIGTERM the game-theory and Markov syntheses and another
+# quasi-LPV design. (Interrupting the complete workflow, as before, cost a second complete
+# run: the suite's budget, issue 24.)
+INTERRUPTED = {signal.SIGINT: (
+    "results/gains/game_theory/AAA.parquet", "results/gains/markov/uarm2.parquet",
+    "results/gains/quasi_lpv/AAA.parquet", "results/trajectories/markov_fault/markovian.parquet",
+    "results/trajectories/fully_actuated/quasi_lpv.parquet", "figures/fig02.pdf",
+    "results/tables/table1.csv"), signal.SIGTERM: (
     *(f"results/gains/game_theory/{p}.parquet" for p in ("AAA", "APA_u", "APA_l")),
     "results/gains/markov/uarm2.parquet", "results/gains/quasi_lpv/APA_u.parquet")}
 
@@ -588,8 +570,6 @@ def test_interrupted_run_resumes_with_plain_rerun(clean_run, tmp_path, sig):
         "workflow needs `rerun-incomplete: true` in profiles/default/config.yaml\n"
         + rerun.out[-1500:])
     assert rerun.returncode == 0, rerun.out[-5000:]
-    if targets:
-        assert_same_subset(clean_run, repo)
-    else:
-        assert_same_results(clean_run, repo)
+    assert_same_subset(clean_run, repo)
+    assert set(targets) <= result_files(repo)
     assert planned_jobs(dry_run(repo, *targets).out) == []

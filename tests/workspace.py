@@ -4,7 +4,8 @@ Snakemake.
 :func:`copy_workflow` copies the files a run needs (not results, logs, figures or
 ``.snakemake``), including the package's sources ``src/``, and :func:`workflow_env` gives
 the environment in which the copy's ``src/`` is the package that Snakemake and every job
-import (``PYTHONPATH``). A test can then edit a module of the copy and watch which jobs
+import (``PYTHONPATH``) and the parse-time cache is shared between copies
+(``REPLICATE_PARSE_CACHE``). A test can then edit a module of the copy and watch which jobs
 rerun, without touching the repository.
 
 Examples
@@ -22,6 +23,7 @@ from __future__ import annotations
 import os
 import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 __all__ = ["WORKFLOW_FILES", "copy_workflow", "workflow_env", "run_snakemake"]
@@ -29,6 +31,10 @@ __all__ = ["WORKFLOW_FILES", "copy_workflow", "workflow_env", "run_snakemake"]
 WORKFLOW_FILES = ("Snakefile", "workflow", "config", "data", "docs", "profiles", "src",
                   "README.md")
 """What a copy of the workflow contains."""
+
+
+PARSE_CACHE = Path(tempfile.gettempdir()) / f"replicate-parse-cache-{os.getuid()}"
+"""The parse-time cache the copies share (``REPLICATE_PARSE_CACHE``)."""
 
 
 def copy_workflow(root: str | os.PathLike, dst: str | os.PathLike) -> Path:
@@ -54,6 +60,10 @@ def workflow_env(repo: str | os.PathLike) -> dict:
                                          *filter(None, [env.get("PYTHONPATH")])])
     env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     env.pop("SNAKEMAKE_PROFILE", None)
+    # one parse-time cache for every copy (workflow/rules/common.smk: its entries are keyed
+    # by the contents of the package, the configuration and the data, not by location), so
+    # that each new copy's first parse does not redo the static import analysis
+    env.setdefault("REPLICATE_PARSE_CACHE", str(PARSE_CACHE))
     return env
 
 

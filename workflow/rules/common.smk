@@ -16,7 +16,7 @@ from replicate.core import vocabulary as V
 from replicate.cli import command_function
 from replicate.config import check_config, validate_config
 from replicate.paper.reference import REFERENCE_FILES
-from replicate.sources import command_sources
+from replicate.sources import PACKAGE_ROOT, command_sources
 
 # Two jobs share two cores: keep BLAS single-threaded in every job (dense eigenvalue
 # problems of the Markov check were 10x slower with threads fighting for the cores).
@@ -52,22 +52,23 @@ def _path(p):
 
 
 def _package_digest():
-    """SHA-256 of the package's location and of every one of its source files."""
+    """SHA-256 of the package's source files (their paths inside the package and bytes)."""
     import hashlib
     from pathlib import Path
 
-    from replicate.sources import PACKAGE_ROOT
-
-    h = hashlib.sha256(str(PACKAGE_ROOT).encode())
+    h = hashlib.sha256()
     for path in sorted(Path(PACKAGE_ROOT).rglob("*.py")):
-        h.update(b"\0".join([b"", str(path).encode(), path.read_bytes()]))
+        rel = path.relative_to(PACKAGE_ROOT).as_posix()
+        h.update(b"\0".join([b"", rel.encode(), path.read_bytes()]))
     return h.hexdigest()
 
 
 PACKAGE_DIGEST = _package_digest()
-CHECKS_DIR = os.path.join(".snakemake", "replicate")
+CHECKS_DIR = os.environ.get("REPLICATE_PARSE_CACHE") or os.path.join(".snakemake", "replicate")
 """Parse-time results cached on their inputs' hash (issue 24: the no-op rerun parses the
-workflow; the static import analysis and the variants' validation were most of it)."""
+workflow; the static import analysis and the variants' validation were most of it). In
+the workspace's .snakemake/ unless REPLICATE_PARSE_CACHE names a folder (the tests share
+one between their copies of the workflow; the keys are contents, not locations)."""
 _CODE_FILE = os.path.join(CHECKS_DIR, f"code-{PACKAGE_DIGEST}.json")
 try:
     with open(_CODE_FILE, encoding="utf-8") as _fh:
@@ -80,23 +81,24 @@ _CODE_KEPT = [_CODE_FILE] if _CODE else []
 def code(command, *extra_modules):
     """The package source files that `command` imports (replicate.sources): declared as
     each rule's `code` input, so that editing a module reruns exactly the jobs using it.
-    The answer is a function of the package's sources alone, so it is kept in
-    .snakemake/replicate/code-<PACKAGE_DIGEST>.json (a changed module gives a new digest)."""
+    The answer is a function of the package's sources alone, so it is kept (as paths inside
+    the package) in CHECKS_DIR/code-<PACKAGE_DIGEST>.json; a changed module gives a new
+    digest."""
     key = "\0".join((command, *extra_modules))
     if key not in _CODE:
-        _CODE[key] = [str(p) for p in command_sources(*command_function(command),
-                                                       *extra_modules)]
+        _CODE[key] = [os.path.relpath(p, PACKAGE_ROOT) for p in command_sources(
+            *command_function(command), *extra_modules)]
         os.makedirs(CHECKS_DIR, exist_ok=True)
-        if not _CODE_KEPT:  # the first entry of this digest: drop older digests' files
-            for name in os.listdir(CHECKS_DIR):
+        if not _CODE_KEPT and "REPLICATE_PARSE_CACHE" not in os.environ:
+            for name in os.listdir(CHECKS_DIR):  # older digests' files of this workspace
                 if name.startswith("code-") and name.endswith(".json"):
                     os.remove(os.path.join(CHECKS_DIR, name))
-            _CODE_KEPT.append(_CODE_FILE)
+        _CODE_KEPT.append(_CODE_FILE)
         tmp = f"{_CODE_FILE}.{os.getpid()}.tmp"
         with open(tmp, "w", encoding="utf-8") as fh:
             json.dump(_CODE, fh)
         os.replace(tmp, _CODE_FILE)  # atomic: a concurrent parse reads the old or the new
-    return [_path(p) for p in _CODE[key]]
+    return [_path(os.path.join(PACKAGE_ROOT, p)) for p in _CODE[key]]
 
 
 def simulation_gains(wildcards):
