@@ -191,6 +191,7 @@ def time_noop(repo: Path, repeat: int = 5) -> dict:
     """Wall times of ``snakemake -n --cores 1`` and of ``snakemake --cores 2`` (the no-op
     rerun) in the completed workspace ``repo``; each run ``repeat`` times after one warm-up
     (which also leaves the parse-time checks' markers of a first parse)."""
+    import resource
     import statistics
 
     res = {}
@@ -199,10 +200,17 @@ def time_noop(repo: Path, repeat: int = 5) -> dict:
         _, out = snakemake(repo, *args)
         if jobs_run(out):
             raise RuntimeError(f"{repo} is not a completed workspace: {label} runs jobs")
-        times = [snakemake(repo, *args)[0] for _ in range(repeat)]
-        res[label] = {"median": statistics.median(times), "times": times}
-        print(f"{label}: median {statistics.median(times):.2f} s "
-              f"({', '.join(f'{t:.2f}' for t in times)})", flush=True)
+        times, cpu = [], []
+        for _ in range(repeat):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            times.append(snakemake(repo, *args)[0])
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+        res[label] = {"median": statistics.median(times), "times": times,
+                      "cpu_median": statistics.median(cpu)}
+        print(f"{label}: median {statistics.median(times):.2f} s wall "
+              f"({', '.join(f'{t:.2f}' for t in times)}), {statistics.median(cpu):.2f} s CPU "
+              "(robust to other load)", flush=True)
     return res
 
 

@@ -194,9 +194,8 @@ checked_once(
     *sorted(os.path.join(d, f) for top in ("data", "config")
             for d, _, fs in os.walk(top) for f in fs),
 )
-SENS_CONFIGS = {SENS_DEFAULT: config, **{v.name: S.apply(config, v.overrides)
-                                         for v in SENS_VARIANTS}}
-SENS_WILDCARD = "|".join(re.escape(name) for name in SENS_CONFIGS)
+SENS_OVERRIDES = {v.name: v.overrides for v in SENS_VARIANTS}
+SENS_WILDCARD = "|".join(re.escape(name) for name in [SENS_DEFAULT, *SENS_OVERRIDES])
 SENS_HEADLINE = S.headline_quantities(
     [r["id"] for r in _reference_rows("gamma.csv")],
     [r["controller"] for r in _reference_rows("table4_energy.csv")],
@@ -205,9 +204,15 @@ SENS_HEADLINE = S.headline_quantities(
 """The numbers drawn as tornado figures: gamma of each design, Table IV, the ratios."""
 
 
+_SENS_CONFIGS = {SENS_DEFAULT: config}
+
+
 def sens_config(variant):
-    """The configuration of a variant (the shipped one for the default)."""
-    return SENS_CONFIGS[variant]
+    """The configuration of a variant (the shipped one for the default); made when a job of
+    the variant first asks for it (the default run never does)."""
+    if variant not in _SENS_CONFIGS:
+        _SENS_CONFIGS[variant] = S.apply(config, SENS_OVERRIDES[variant])
+    return _SENS_CONFIGS[variant]
 
 
 sens_pattern = S.variant_path  # a variant's own copy of a results/ file (wildcard {variant})
