@@ -19,7 +19,8 @@ The virtual environment takes a minute or more to install, so the workspace is k
 of the project's runtime dependencies and the Python version is the one it was built for;
 a changed dependency gives a new, empty environment (``REPLICATE_FRESH_VENV=1`` forces
 one). Everything else in the workspace is replaced by the session's complete run, and the
-first command (with its ``pip install -e .``) runs in every session.
+first command (with its ``pip install -e .``) runs in every session (one session at a time
+per checkout: the workspace is not per session).
 
 The report test opens ``report.html`` (built by the README's report command) in headless
 Chromium over the DevTools protocol, collects console errors and uncaught exceptions, and
@@ -87,8 +88,8 @@ INSTEAD = {
         "on a small study in tests/studies/sensitivity/test_sensitivity_workflow.py"),
     "snakemake --cores 2 general_faults": (
         "snakemake -n --cores 2 general_faults",
-        "the 56-mode design and the runs with a fault in each joint take minutes; their "
-        "commands are tested in tests/studies/general_faults/"),
+        "the 56-mode design and the runs with a fault in each joint take minutes; the "
+        "designs and runs are tested on their own in tests/studies/general_faults/"),
 }
 """Commands that cannot run within the suite: what runs instead, and why."""
 
@@ -116,7 +117,8 @@ def _venv_key() -> str:
 def user_env() -> dict:
     """A user's shell: nothing of the test environment (its venv, PYTHONPATH, profile)."""
     env = {k: v for k, v in os.environ.items()
-           if k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME", "SNAKEMAKE_PROFILE")
+           if k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME", "SNAKEMAKE_PROFILE",
+                        "REPLICATE_PARSE_CACHE")
            and not k.startswith("PYTEST")}
     mine = str(Path(sys.executable).parent)
     env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep)
