@@ -16,7 +16,7 @@ from replicate.core import vocabulary as V
 from replicate.cli import command_function
 from replicate.config import check_config, validate_config
 from replicate.paper.reference import REFERENCE_FILES
-from replicate.sources import command_sources
+from replicate.sources import PACKAGE_ROOT, command_sources
 
 # Two jobs share two cores: keep BLAS single-threaded in every job (dense eigenvalue
 # problems of the Markov check were 10x slower with threads fighting for the cores).
@@ -51,10 +51,54 @@ def _path(p):
     return rel if not rel.startswith("..") else str(p)
 
 
+def _package_digest():
+    """SHA-256 of the package's source files (their paths inside the package and bytes)."""
+    import hashlib
+    from pathlib import Path
+
+    h = hashlib.sha256()
+    for path in sorted(Path(PACKAGE_ROOT).rglob("*.py")):
+        rel = path.relative_to(PACKAGE_ROOT).as_posix()
+        h.update(b"\0".join([b"", rel.encode(), path.read_bytes()]))
+    return h.hexdigest()
+
+
+PACKAGE_DIGEST = _package_digest()
+CHECKS_DIR = os.environ.get("REPLICATE_PARSE_CACHE") or os.path.join(".snakemake", "replicate")
+"""Parse-time results cached on their inputs' hash (issue 24: the no-op rerun parses the
+workflow; the static import analysis and the variants' validation were most of it). In
+the workspace's .snakemake/ unless REPLICATE_PARSE_CACHE names a folder (the tests share
+one between their copies of the workflow; the keys are contents, not locations)."""
+_CODE_FILE = os.path.join(CHECKS_DIR, f"code-{PACKAGE_DIGEST}.json")
+try:
+    with open(_CODE_FILE, encoding="utf-8") as _fh:
+        _CODE = json.load(_fh)
+except (OSError, ValueError):
+    _CODE = {}
+_CODE_KEPT = [_CODE_FILE] if _CODE else []
+
+
 def code(command, *extra_modules):
     """The package source files that `command` imports (replicate.sources): declared as
-    each rule's `code` input, so that editing a module reruns exactly the jobs using it."""
-    return [_path(p) for p in command_sources(*command_function(command), *extra_modules)]
+    each rule's `code` input, so that editing a module reruns exactly the jobs using it.
+    The answer is a function of the package's sources alone, so it is kept (as paths inside
+    the package) in CHECKS_DIR/code-<PACKAGE_DIGEST>.json; a changed module gives a new
+    digest."""
+    key = "\0".join((command, *extra_modules))
+    if key not in _CODE:
+        _CODE[key] = [os.path.relpath(p, PACKAGE_ROOT) for p in command_sources(
+            *command_function(command), *extra_modules)]
+        os.makedirs(CHECKS_DIR, exist_ok=True)
+        if not _CODE_KEPT and "REPLICATE_PARSE_CACHE" not in os.environ:
+            for name in os.listdir(CHECKS_DIR):  # older digests' files of this workspace
+                if name.startswith("code-") and name.endswith(".json"):
+                    os.remove(os.path.join(CHECKS_DIR, name))
+        _CODE_KEPT.append(_CODE_FILE)
+        tmp = f"{_CODE_FILE}.{os.getpid()}.tmp"
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(_CODE, fh)
+        os.replace(tmp, _CODE_FILE)  # atomic: a concurrent parse reads the old or the new
+    return [_path(os.path.join(PACKAGE_ROOT, p)) for p in _CODE[key]]
 
 
 def simulation_gains(wildcards):
@@ -120,10 +164,41 @@ SENS_VARIANTS = S.select(
     S.variants(S.load_registry(config["sensitivity"]["registry"]), config,
                {r["id"]: json.loads(r["params"]) for r in _reference_rows("claims.csv")}),
     config["sensitivity"]["choices"])
-S.check_variants(SENS_VARIANTS, config, lambda c: validate_config(c, workflow.basedir))
-SENS_CONFIGS = {SENS_DEFAULT: config, **{v.name: S.apply(config, v.overrides)
-                                         for v in SENS_VARIANTS}}
-SENS_WILDCARD = "|".join(re.escape(name) for name in SENS_CONFIGS)
+
+
+def checked_once(name, check, *files):
+    """Run ``check()`` unless it passed before on the same inputs: the configuration, the
+    given files and the package's sources (a marker named by their SHA-256 in
+    .snakemake/replicate/). A parse-time check that is a pure function of those inputs thus
+    costs nothing on a no-op rerun, and a changed input checks again before any job runs."""
+    import hashlib
+
+    h = hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode())
+    h.update(PACKAGE_DIGEST.encode())
+    for path in files:
+        with open(path, "rb") as fh:
+            h.update(b"\0".join([b"", str(path).encode(), fh.read()]))
+    marker = os.path.join(CHECKS_DIR, f"{name}-{h.hexdigest()}")
+    if os.path.isfile(marker):
+        return
+    check()
+    os.makedirs(CHECKS_DIR, exist_ok=True)
+    with open(marker, "w", encoding="utf-8") as fh:
+        fh.write("passed\n")
+
+
+# Every variant's configuration is validated (schema and check_config, 46 variants: the
+# larger part of the parse time) once per set of inputs, before any job runs.
+checked_once(
+    "sensitivity-variants",
+    lambda: S.check_variants(SENS_VARIANTS, config,
+                             lambda c: validate_config(c, workflow.basedir)),
+    config["sensitivity"]["registry"], "config/schema.yaml",
+    *sorted(os.path.join(d, f) for top in ("data", "config")
+            for d, _, fs in os.walk(top) for f in fs),
+)
+SENS_OVERRIDES = {v.name: v.overrides for v in SENS_VARIANTS}
+SENS_WILDCARD = "|".join(re.escape(name) for name in [SENS_DEFAULT, *SENS_OVERRIDES])
 SENS_HEADLINE = S.headline_quantities(
     [r["id"] for r in _reference_rows("gamma.csv")],
     [r["controller"] for r in _reference_rows("table4_energy.csv")],
@@ -132,9 +207,15 @@ SENS_HEADLINE = S.headline_quantities(
 """The numbers drawn as tornado figures: gamma of each design, Table IV, the ratios."""
 
 
+_SENS_CONFIGS = {SENS_DEFAULT: config}
+
+
 def sens_config(variant):
-    """The configuration of a variant (the shipped one for the default)."""
-    return SENS_CONFIGS[variant]
+    """The configuration of a variant (the shipped one for the default); made when a job of
+    the variant first asks for it (the default run never does)."""
+    if variant not in _SENS_CONFIGS:
+        _SENS_CONFIGS[variant] = S.apply(config, SENS_OVERRIDES[variant])
+    return _SENS_CONFIGS[variant]
 
 
 sens_pattern = S.variant_path  # a variant's own copy of a results/ file (wildcard {variant})
