@@ -22,24 +22,27 @@ def test_every_command_resolves_to_existing_sources():
 def test_a_run_depends_on_its_own_controller_only():
     gt = _names(command_sources("replicate.commands.simulation", "simulate",
                                 "replicate.controllers.game_theory"))
-    assert "controllers/game_theory.py" in gt and "simulate.py" in gt
+    assert "controllers/game_theory.py" in gt and "simulation/simulate.py" in gt
     assert "controllers/quasi_lpv.py" not in gt and "controllers/markov.py" not in gt
     mk = _names(command_sources("replicate.commands.simulation", "simulate",
                                 "replicate.controllers.markov"))
-    assert {"controllers/markov.py", "controllers/mjls.py", "linearize.py"} <= mk
+    assert {"controllers/markov.py", "theory/mjls.py", "arm/linearize.py"} <= mk
 
 
 def test_function_level_imports_count_but_other_functions_do_not():
     """``compare`` imports the report inside its body; ``figure`` does not import it."""
     compare = _names(command_sources(*command_function("compare")))
     figure = _names(command_sources(*command_function("figure")))
-    assert {"report.py", "claims.py", "register.py", "reference.py"} <= compare
-    assert "figures.py" in figure and "report.py" not in figure and "tables.py" not in figure
+    paper = {f"paper/{m}.py" for m in ("report", "claims", "register", "reference")}
+    assert paper <= compare
+    assert "paper/figures.py" in figure and "paper/report.py" not in figure
+    assert "paper/tables.py" not in figure
 
 
 def test_relative_and_package_imports_are_followed():
     assert "replicate.theory.lmi" in imported_modules("replicate.controllers.quasi_lpv")
-    assert _names(module_sources("replicate.core.io")) == {"__init__.py", "io.py"}
+    assert _names(module_sources("replicate.core.io")) == {"__init__.py", "core/__init__.py",
+                                                            "core/io.py"}
 
 
 def test_unknown_names_raise():

@@ -17,8 +17,8 @@ Standard library only: the Snakefile calls it at DAG-build time.
 
 Examples
 --------
->>> sorted(p.name for p in module_sources("replicate.arm.trajectory"))
-['__init__.py', 'trajectory.py']
+>>> sorted(str(p.relative_to(PACKAGE_ROOT)) for p in module_sources("replicate.arm.trajectory"))
+['__init__.py', 'arm/__init__.py', 'arm/trajectory.py']
 >>> names = {p.name for p in command_sources("replicate.commands.outputs", "table1")}
 >>> "tables.py" in names, "figures.py" in names
 (True, False)
