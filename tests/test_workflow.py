@@ -244,6 +244,16 @@ def test_lint_is_clean(fresh_copy):
     assert proc.returncode == 0, proc.out[-2000:]
 
 
+def test_rules_write_key_file_arguments_with_the_one_helper():
+    """Every rule passes ``KEY=FILE`` arguments through ``key_file_args`` (shell-quoted, the
+    counterpart of ``commands.common.key_files``): no rule file joins ``k=v`` by hand."""
+    by_hand = re.compile(r"""f["'][^"']*\{[^}]+\}=\{[^}]+\}""")
+    found = {f.name: by_hand.findall(f.read_text(encoding="utf-8"))
+             for f in sorted((ROOT / "workflow" / "rules").glob("*.smk"))}
+    assert not any(found.values()), found
+    assert "key_file_args" in (ROOT / "workflow" / "rules" / "common.smk").read_text()
+
+
 # --- a complete run ---------------------------------------------------------------------------
 @pytest.mark.slow
 def test_clean_run_is_complete_and_leaves_no_temp_files(clean_run):

@@ -56,11 +56,10 @@ set-resources:
   robustness_gather: {runtime: 30, mem_mb: 16000}
   robustness_plot: {runtime: 20, mem_mb: 8000}
   robustness_report: {runtime: 20, mem_mb: 8000}
-  # the general-fault study (workflow/rules/general_faults.smk, outside the default run)
+  # the general-fault study (workflow/rules/general_faults.smk, outside the default run;
+  # its game-theory and quasi-LPV designs are jobs of game_theory_gains and quasi_lpv_gains)
   markov_general_gains: {runtime: 30, mem_mb: 4000}
   markov_general_check: {runtime: 60, mem_mb: 8000}
-  game_theory_general_gains: {runtime: 10, mem_mb: 1000}
-  quasi_lpv_general_gains: {runtime: 30, mem_mb: 4000}
   simulate_fault: {runtime: 10, mem_mb: 1500}
   general_faults_report: {runtime: 10, mem_mb: 2000}
   general_faults_figure: {runtime: 5, mem_mb: 1500}

@@ -102,7 +102,7 @@ def test_possibility_one_only_passive_joints():
 def test_every_single_fault_phase_is_a_legal_partition():
     """The phases of the general-fault study (issue 15: PAA, APA, AAP, each unlocked and
     locked) are legal partitions, so the acceleration test above covers each of them."""
-    from replicate.arm.fault_partition import GENERAL_PARTITIONS
+    from replicate.arm.partition import GENERAL_PARTITIONS
 
     assert set(GENERAL_PARTITIONS.values()) <= set(LEGAL)
     assert {p.configuration for p in GENERAL_PARTITIONS.values()} == {"AAA", "PAA", "APA",

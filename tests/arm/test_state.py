@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
+from replicate.arm.fault_transition import transition_from_blocks
 from replicate.arm.linearize import linearize
 from replicate.arm.partition import PARTITIONS
 from replicate.arm.state import error_state, position_first, velocity_first, velocity_first_matrix
 from replicate.controllers import markov, quasi_lpv
 from replicate.simulation.simulate import ReferenceSample
-from replicate.theory.transition import transition_from_blocks
 
 RNG = np.random.default_rng(7)
 

@@ -99,7 +99,8 @@ def test_gains_round_trip(tmp_path):
     g, _ = io.read_gains(tmp_path / "g.parquet")
     assert {"Q", "R", "T0", "K", "gamma"} <= set(g)
     assert g["Q"].shape == (4, 4) and g["gamma"].shape == (1, 1)
-    ctrl = gt.controller_from_gains(tmp_path / "g.parquet", "APA_u", model.nominal_parameters())
+    ctrl = gt.controller_from_gains(io.load_gains(tmp_path / "g.parquet"), "APA_u",
+                                    model.nominal_parameters())
     np.testing.assert_allclose(ctrl.T11, d.T0[:2, :2])
 
 
@@ -111,8 +112,9 @@ def test_controller_uses_the_arm_it_is_given(tmp_path):
     heavy = model.perturbed_parameters(nominal, mass_scale=2.0)
     q, dq = np.array([0.1, 0.4, -0.3]), np.array([0.2, -0.1, 0.3])
     ref = ReferenceSample(np.zeros(3), np.zeros(3), np.array([0.5, -0.5, 0.2]))
-    tau_n = gt.controller_from_gains(tmp_path / "g.parquet", "AAA", nominal)(0.0, q, dq, ref)
-    tau_h = gt.controller_from_gains(tmp_path / "g.parquet", "AAA", heavy)(0.0, q, dq, ref)
+    g = io.load_gains(tmp_path / "g.parquet")
+    tau_n = gt.controller_from_gains(g, "AAA", nominal)(0.0, q, dq, ref)
+    tau_h = gt.controller_from_gains(g, "AAA", heavy)(0.0, q, dq, ref)
     np.testing.assert_array_equal(
         tau_n, gt.GameTheoryController(d.T0, d.R, PARTITIONS["AAA"], nominal)(0.0, q, dq, ref))
     assert np.abs(tau_h - tau_n).max() > 1e-3
@@ -136,6 +138,22 @@ def test_command_writes_gains_with_metadata(tmp_path, config):
     g, meta = io.read_gains(out)
     assert g["T0"].shape == (4, 4) and float(g["gamma"][0, 0]) == 1.9
     assert (meta["controller"], meta["phase"], meta["gamma"]) == ("game_theory", "APA_u", 1.9)
+
+
+@pytest.mark.parametrize("command", ["synth-game-theory", "synth-game-theory-general"])
+def test_a_fault_phase_of_joint_1_or_3_gets_the_common_metadata(tmp_path, config, command):
+    """The design of a new fault phase (issue 15) is the same command as the paper's phases
+    (the -general name is an alias): its file has controller, phase, gamma and synthesis like
+    every gains file, and its controller is built on the phase's own partition."""
+    out = tmp_path / "PAA_u.parquet"
+    params = config["general_faults"]["game_theory"]["PAA_u"]
+    assert cli_main([command, "--phase", "PAA_u", "--params", json.dumps(params),
+                     "--out", str(out)]) == 0
+    g = io.load_gains(out)
+    assert (g.controller, g.phase, g.gamma) == ("game_theory", "PAA_u", params["gamma"])
+    assert g.synthesis["status"] == "optimal" and g.metadata["partition"] == "PAA[c=1,3;l=]"
+    ctrl = gt.controller_from_gains(g, "PAA_u", model.nominal_parameters())
+    assert ctrl.c == [0, 2] and ctrl.a == [1, 2]
 
 
 def test_command_writes_no_file_on_violation(tmp_path, capsys):

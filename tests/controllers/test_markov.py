@@ -18,6 +18,7 @@ import pytest
 from scipy.linalg import expm
 
 from replicate import cli
+from replicate.arm.fault_transition import transition_from_blocks
 from replicate.arm.linearize import linearize
 from replicate.arm.model import perturbed_parameters
 from replicate.arm.partition import PARTITIONS
@@ -25,13 +26,13 @@ from replicate.arm.trajectory import Quintic
 from replicate.config import load_config
 from replicate.controllers import markov as mk
 from replicate.core.errors import SynthesisError
-from replicate.core.io import read_gains, write_gains
+from replicate.core.io import load_gains, read_gains, write_gains
 from replicate.core.vocabulary import PHASES
 from replicate.simulation.simulate import FixedReference, Phase, ReferenceSample, Simulation
 from replicate.theory import mjls
 from replicate.theory.mjls_lmi import lmi_closed_loop_norm, lmi_synthesis
 from replicate.theory.result import SynthesisResult
-from replicate.theory.transition import read_transition, transition_from_blocks
+from replicate.theory.transition import read_transition
 
 ARM_FILE = "data/uarm2_parameters.csv"
 TRANSITION_FILE = "data/markov_transition.csv"
@@ -72,6 +73,22 @@ def arm_lmi(markov_model):
     """The LMI optimum of the arm's design (independent oracle; the mode symmetry halves
     it, about 3 s)."""
     return lmi_synthesis(markov_model.system, symmetries=[mk.mode_symmetry()])
+
+
+def test_faulty_joints_argument_joint_2_is_the_paper_model(markov_cfg, transition, arm,
+                                                           markov_model):
+    """One code path: the model of a fault of joint 2 alone is the paper's 24 modes; a model
+    with other faulty joints needs the PD gains of their phases (named in the error)."""
+    from replicate.arm.fault_transition import fault_transition
+
+    mm = mk.build_markov_model(markov_cfg, transition, arm, faulty_joints=(2,))
+    assert mm.phases == PHASES and markov_model.phases == PHASES
+    for key in "ABWCDP":
+        np.testing.assert_array_equal(getattr(mm.system, key), getattr(markov_model.system, key))
+    np.testing.assert_array_equal(mm.K, markov_model.K)
+    with pytest.raises(ValueError, match=r"markov.pd_gains.PAA_u = None: needs KP and KD"):
+        mk.build_markov_model(markov_cfg, fault_transition((1, 2)), arm, faulty_joints=(1, 2))
+    assert mk.mode_symmetry(5) == [8 * (k // 8) + ((k % 8) ^ 1) for k in range(40)]
 
 
 def _synth_markov(root, out, params, transition=None, arm_file=None):
@@ -466,7 +483,7 @@ def test_controller_picks_mode_from_actual_positions(gains_file):
     ref = ReferenceSample(qd=np.radians([20.0, 20.0, 20.0]), dqd=np.zeros(3), ddqd=np.zeros(3))
     x = np.concatenate((q - ref.qd, dq - ref.dqd))
     for phase, mode in (("AAA", 6), ("APA_u", 14), ("APA_l", 22)):
-        ctrl = mk.controller_from_gains(gains_file, phase)
+        ctrl = mk.controller_from_gains(load_gains(gains_file), phase)
         assert math.isnan(ctrl.info()["mode"])
         tau = ctrl(0.0, q, dq, ref)
         assert tau.shape == (3,)
@@ -474,11 +491,11 @@ def test_controller_picks_mode_from_actual_positions(gains_file):
         np.testing.assert_allclose(tau, total[mode - 1] @ x, rtol=1e-12)
         if phase != "AAA":
             assert tau[1] == 0.0  # passive joint 2
-    ctrl = mk.controller_from_gains(gains_file, "AAA")
+    ctrl = mk.controller_from_gains(load_gains(gains_file), "AAA")
     ctrl(0.0, np.radians([-3.0, 25.0, 10.0]), dq, ref)
     assert ctrl.info()["mode"] == 7.0  # q1 < 0: area 1; q2 > 20: area 2; q3 = 10: area 2
     with pytest.raises(ValueError, match="phase"):
-        mk.controller_from_gains(gains_file, "brake")
+        mk.controller_from_gains(load_gains(gains_file), "brake")
 
 
 def test_controller_mode_is_operation_point_rule(gains_file):
@@ -504,20 +521,20 @@ def test_controller_rejects_bad_gains(gains_file, tmp_path):
     no_k = tmp_path / "no_k.parquet"
     write_gains(no_k, {"F": mats["F"]}, metadata=meta)
     with pytest.raises(ValueError, match="no 'K' entry"):
-        mk.controller_from_gains(no_k, "AAA")
+        mk.controller_from_gains(load_gains(no_k), "AAA")
     no_b = tmp_path / "no_b.parquet"
     write_gains(no_b, {"F": mats["F"], "K": mats["K"]},
                 metadata={k: v for k, v in meta.items() if k != "area_boundary_deg"})
     with pytest.raises(ValueError, match="no 'area_boundary_deg'"):
-        mk.controller_from_gains(no_b, "AAA")
+        mk.controller_from_gains(load_gains(no_b), "AAA")
     with pytest.raises(FileNotFoundError):
-        mk.controller_from_gains(tmp_path / "missing.parquet", "AAA")
+        mk.controller_from_gains(load_gains(tmp_path / "missing.parquet"), "AAA")
 
 
 def test_controller_tracks_in_aaa(gains_file, markov_cfg, arm):
     """Nonlinear arm, Ts = 0.02 s, quintic 0 -> 20 deg in 4 s: the loop is stable and tracks."""
     ref = Quintic(np.zeros(3), np.radians([20.0, 20.0, 20.0]), [4.0, 4.0, 4.0])
-    ctrl = mk.controller_from_gains(gains_file, "AAA", arm)
+    ctrl = mk.controller_from_gains(load_gains(gains_file), "AAA", arm)
     sim = Simulation(phases=[Phase("AAA", ctrl, reference=FixedReference(ref))],
                      t_end=8.0, Ts=markov_cfg["Ts"], plant=arm, substeps=5)
     f = sim.run().frame

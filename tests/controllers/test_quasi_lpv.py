@@ -19,7 +19,7 @@ from replicate.cli import main as cli_main
 from replicate.config import load_config
 from replicate.controllers import quasi_lpv as qlpv
 from replicate.core.errors import SynthesisError
-from replicate.core.io import read_gains, write_gains
+from replicate.core.io import load_gains, read_gains, write_gains
 from replicate.simulation.simulate import ReferenceSample
 from replicate.theory import lmi, xn_iteration
 from tests.conftest import ROOT
@@ -251,7 +251,7 @@ def test_gains_file_roundtrip_and_controller(coarse_results, tmp_path):
     assert float(g["certificate_passed"][0, 0]) == 1.0 and meta["certificate_passed"]
     assert meta["certificate_max_eig"] == pytest.approx(float(g["certificate_max_eig"][0, 0]))
     # the stored K at the grid equals B2' X^-1 of the stored X_i
-    ctrl = qlpv.controller_from_gains(path, "AAA", ARM)
+    ctrl = qlpv.controller_from_gains(load_gains(path), "AAA", ARM)
     for k in (0, 4, 8):
         x = np.zeros(6)
         x[3:] = 0.0
@@ -259,7 +259,7 @@ def test_gains_file_roundtrip_and_controller(coarse_results, tmp_path):
         u, rho, clipped = ctrl.feedback(x)
         assert np.allclose(u, -g["K"][k] @ x, atol=1e-10) and not clipped
     with pytest.raises(ValueError, match="designed for"):
-        qlpv.controller_from_gains(path, "APA_u", ARM)
+        qlpv.controller_from_gains(load_gains(path), "APA_u", ARM)
 
 
 def _ref(rng):
@@ -275,7 +275,7 @@ def test_torque_law_gives_the_error_dynamics(coarse_results, phase, tmp_path):
     else:
         res = coarse_results[phase]
     path = _write(res, tmp_path / f"{phase}.parquet")
-    ctrl = qlpv.controller_from_gains(path, phase, ARM)
+    ctrl = qlpv.controller_from_gains(load_gains(path), phase, ARM)
     part = PARTITIONS[phase]
     c = list(part.controlled)
     cc = np.ix_(c, c)
@@ -308,11 +308,11 @@ def test_controller_uses_the_arm_it_is_given(coarse_results, tmp_path):
     heavy = arm.perturbed_parameters(ARM, mass_scale=2.0)
     rng = np.random.default_rng(SEED)
     q, dq, ref = rng.uniform(-0.3, 0.3, 3), rng.uniform(-0.5, 0.5, 3), _ref(rng)
-    tau_n = qlpv.controller_from_gains(path, "AAA", ARM)(0.0, q, dq, ref)
-    tau_h = qlpv.controller_from_gains(path, "AAA", heavy)(0.0, q, dq, ref)
+    tau_n = qlpv.controller_from_gains(load_gains(path), "AAA", ARM)(0.0, q, dq, ref)
+    tau_h = qlpv.controller_from_gains(load_gains(path), "AAA", heavy)(0.0, q, dq, ref)
     c = [0, 1, 2]
     x = np.concatenate((dq - ref.dqd, q - ref.qd))
-    u, _, _ = qlpv.controller_from_gains(path, "AAA", heavy).feedback(x)
+    u, _, _ = qlpv.controller_from_gains(load_gains(path), "AAA", heavy).feedback(x)
     # eq. (4) with the heavy arm's M, C, F
     expect = (arm.inertia(q, heavy) @ (ref.ddqd + u) + arm.coriolis(q, dq, heavy) @ ref.dqd
               + arm.friction(dq, heavy))
@@ -322,7 +322,7 @@ def test_controller_uses_the_arm_it_is_given(coarse_results, tmp_path):
 
 def test_rho_is_clipped_to_the_design_box(coarse_results, tmp_path):
     path = _write(coarse_results["AAA"], tmp_path / "AAA.parquet")
-    ctrl = qlpv.controller_from_gains(path, "AAA", ARM)
+    ctrl = qlpv.controller_from_gains(load_gains(path), "AAA", ARM)
     x = np.zeros(6)
     x[4] = np.radians(45.0)  # q~2 outside [-30, 30] deg
     _, rho, clipped = ctrl.feedback(x)
@@ -548,8 +548,8 @@ def test_controller_flags_velocities_outside_the_certified_range(coarse_results,
     """``lpv_outside_velocity``: a joint faster than the certified bound (the zero-velocity
     design: any motion); ``lpv_outside_envelope``: that or rho outside the box."""
     ref = ReferenceSample(np.zeros(3), np.zeros(3), np.zeros(3))
-    ctrl = qlpv.controller_from_gains(_write(coarse_results["AAA"], tmp_path / "c.parquet"),
-                                      "AAA", ARM)
+    ctrl = qlpv.controller_from_gains(
+        load_gains(_write(coarse_results["AAA"], tmp_path / "c.parquet")), "AAA", ARM)
     bound = np.radians(CONFIG["quasi_lpv"]["AAA"]["velocity"]["bound_deg_s"][0])
     cases = [  # (q, dq, outside velocity, outside envelope)
         (np.zeros(3), np.array([0.9, -0.9, 0.5]) * bound, 0.0, 0.0),
@@ -560,8 +560,8 @@ def test_controller_flags_velocities_outside_the_certified_range(coarse_results,
         ctrl(0.0, q, dq, ref)
         info = ctrl.info()
         assert (info["lpv_outside_velocity"], info["lpv_outside_envelope"]) == (vel, env)
-    zero = qlpv.controller_from_gains(_write(coarse_zero_velocity, tmp_path / "z.parquet"),
-                                      "AAA", ARM)
+    zero = qlpv.controller_from_gains(
+        load_gains(_write(coarse_zero_velocity, tmp_path / "z.parquet")), "AAA", ARM)
     zero(0.0, np.zeros(3), np.array([0.0, 1e-3, 0.0]), ref)
     assert zero.info()["lpv_outside_velocity"] == 1.0
     zero(0.0, np.zeros(3), np.zeros(3), ref)

@@ -15,7 +15,7 @@ from replicate.arm.trajectory import Quintic
 from replicate.config import load_config
 from replicate.controllers import quasi_lpv as qlpv
 from replicate.controllers import quasi_lpv_envelope as env
-from replicate.core.io import read_gains, write_gains
+from replicate.core.io import load_gains, read_gains, write_gains
 from replicate.simulation.simulate import FixedReference, Phase, Simulation
 from replicate.theory import lmi
 from tests.conftest import ROOT
@@ -37,7 +37,7 @@ def design_file(tmp_path_factory):
 
 
 def run(design_file, q0_deg, dq0_deg_s, t_end=1.0):
-    ctrl = qlpv.controller_from_gains(design_file, "AAA", ARM)
+    ctrl = qlpv.controller_from_gains(load_gains(design_file), "AAA", ARM)
     ref = Quintic(np.zeros(3), np.radians([10.0, 10.0, 10.0]), [0.8, 0.8, 0.8])
     sim = Simulation(phases=[Phase("AAA", ctrl, reference=FixedReference(ref))], t_end=t_end,
                      Ts=0.005, q0=np.radians(q0_deg), dq0=np.radians(dq0_deg_s), substeps=5)

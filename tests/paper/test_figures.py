@@ -8,13 +8,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from replicate.arm.fault_transition import transition_from_blocks
 from replicate.cli import main as cli_main
 from replicate.config import load_config
 from replicate.core import io
 from replicate.core.vocabulary import FIGURES
 from replicate.paper import figures
 from replicate.paper.metrics import events
-from replicate.theory.transition import transition_from_blocks
 from tests.conftest import ROOT
 
 _FIGURES_CFG = load_config(ROOT)["figures"]

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from replicate import cli
+from replicate.arm.fault_transition import transition_from_blocks
 from replicate.core import io
 from replicate.paper import tables as tb
 from replicate.paper.claims import Context, evaluate_claims, load_claims
@@ -30,7 +31,6 @@ from replicate.paper.report import (
     load_context,
     reference_numbers,
 )
-from replicate.theory.transition import transition_from_blocks
 from tests.conftest import ROOT
 from tests.paper.test_metrics import peak_of_decaying_sine, quintic, synthetic_run
 

@@ -1,6 +1,6 @@
-"""Tests of replicate.theory.transition: the Markov transition matrix of eq. (37).
+"""Tests of replicate.theory.transition: checking, reading and writing a transition matrix.
 
-Block form, the shipped data file, every ConfigError message of the checker and the reader
+Every ConfigError message of the checker and the reader
 (both file formats) and the write/read round trip.
 """
 
@@ -11,13 +11,9 @@ import re
 import numpy as np
 import pytest
 
+from replicate.arm.fault_transition import transition_from_blocks  # a stochastic 24x24
 from replicate.core.errors import ConfigError
-from replicate.theory.transition import (
-    check_transition,
-    read_transition,
-    transition_from_blocks,
-    write_transition,
-)
+from replicate.theory.transition import check_transition, read_transition, write_transition
 
 KEY = "config key 'markov.transition'"
 
@@ -30,41 +26,6 @@ def blocks():
 def _write(path, text):
     path.write_text(text)
     return path
-
-
-# --- block form and the data file ---------------------------------------------------------
-def test_block_form_of_eq_37(blocks):
-    P = blocks
-    assert P.shape == (24, 24)
-    np.testing.assert_allclose(P.sum(axis=1), 1.0, atol=1e-12)
-    aaa, apa_u, apa_l = slice(0, 8), slice(8, 16), slice(16, 24)
-    eye, off = np.eye(8), np.ones((8, 8)) - np.eye(8)
-    np.testing.assert_array_equal(P[aaa, aaa], 0.27 * eye + 0.09 * off)  # P_AAA
-    np.testing.assert_array_equal(P[aaa, apa_u], 0.10 * eye)  # P_f: fault, same point
-    np.testing.assert_array_equal(P[aaa, apa_l], 0.0)
-    for blk in (apa_u, apa_l):
-        np.testing.assert_array_equal(P[blk, blk], 0.24 * eye + 0.08 * off)  # P_APA
-        np.testing.assert_array_equal(P[blk, aaa], 0.0)  # P_0: no return to AAA
-    np.testing.assert_array_equal(P[apa_u, apa_l], 0.20 * eye)  # P_s: switch, same point
-    np.testing.assert_array_equal(P[apa_l, apa_u], 0.20 * eye)
-    # other block values and sizes
-    Q = transition_from_blocks(aaa_diag=0.7, aaa_off=0.1, fault=0.2, apa_diag=0.4,
-                               apa_off=0.3, switch=0.3, n_points=2)
-    assert Q.shape == (6, 6)
-    np.testing.assert_allclose(Q.sum(axis=1), 1.0)
-    assert Q[0, 0] == 0.7 and Q[0, 1] == 0.1 and Q[0, 2] == 0.2 and Q[0, 3] == 0.0
-    assert Q[2, 2] == 0.4 and Q[2, 3] == 0.3 and Q[2, 4] == 0.3 and Q[4, 2] == 0.3
-
-
-def test_data_file_matches_block_form(root, blocks):
-    P = read_transition(root / "data" / "markov_transition.csv", 24)
-    np.testing.assert_allclose(P, blocks, atol=1e-15)
-    assert P[0, 0] == 0.27 and P[0, 1] == 0.09 and P[0, 8] == 0.10 and P[0, 16] == 0.0
-    assert P[8, 8] == 0.24 and P[8, 16] == 0.20 and P[16, 8] == 0.20 and P[8, 0] == 0.0
-    np.testing.assert_allclose(P.sum(axis=1), 1.0, atol=1e-12)
-    # the file is in the from_mode format
-    header = (root / "data" / "markov_transition.csv").read_text().splitlines()[0]
-    assert header == "from_mode," + ",".join(str(j) for j in range(1, 25))
 
 
 # --- check_transition: every message --------------------------------------------------------

@@ -12,8 +12,10 @@ from snakemake.settings.types import DeploymentMethod
 
 from replicate.studies.markov_readings import readings as MR
 from replicate.studies.sensitivity import registry as S
+from replicate.arm import faults as F
 from replicate.core import vocabulary as V
 from replicate.cli import command_function
+from replicate.commands.common import key_file_args  # KEY=FILE arguments, shell-quoted
 from replicate.config import check_config, validate_config
 from replicate.paper.reference import REFERENCE_FILES
 from replicate.sources import command_sources
@@ -80,14 +82,14 @@ def simulation_params(experiment, cfg=config):
 
 
 def design_params(controller, phase=None, cfg=config):
-    """The configuration slice a design depends on: its rule's params (JSON)."""
-    if controller == "game_theory":
-        part = cfg["game_theory"][phase]
-    elif controller == "quasi_lpv":
-        part = {**cfg["quasi_lpv"][phase], "solver": cfg["quasi_lpv"]["solver"],
-                "seed": cfg["seed"]}
-    else:  # the default reading's settings (A-MJ-12)
+    """The configuration slice a design depends on: its rule's params (JSON). A phase of a
+    fault in joint 1 or 3 (issue 15) has its slice in general_faults.<controller>; the
+    quasi-LPV solver and seed are shared by every phase."""
+    if controller not in V.PHASE_GAINS:  # the default reading's settings (A-MJ-12)
         return MR.settings_json(cfg["markov"], MR.default_reading(cfg["markov"]))
+    part = (cfg if phase in V.PHASES else cfg["general_faults"])[controller][phase]
+    if controller == "quasi_lpv":
+        part = {**part, "solver": cfg["quasi_lpv"]["solver"], "seed": cfg["seed"]}
     return json.dumps(part, sort_keys=True)
 
 

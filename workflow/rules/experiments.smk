@@ -11,7 +11,7 @@ rule simulate:
         trajectory=V.TRAJECTORY_PATTERN,
     params:
         cfg=lambda w: simulation_params(w.experiment),
-        gains=lambda w: " ".join(f"{k}={v}" for k, v in simulation_gains(w).items()),
+        gains=lambda w: key_file_args(simulation_gains(w)),
     log:
         "logs/simulate/{experiment}/{controller}.log",
     wildcard_constraints:

@@ -1,4 +1,6 @@
-# Game-theory H-infinity design of Section V / V-A, one job per control phase.
+# Game-theory H-infinity design of Section V / V-A, one job per control phase: the paper's three
+# and the four of faults in joints 1 and 3 (issue 15, general_faults.smk; their slice is
+# general_faults.game_theory[phase]).
 
 
 rule game_theory_gains:
@@ -11,7 +13,7 @@ rule game_theory_gains:
     log:
         "logs/game_theory_gains/{phase}.log",
     wildcard_constraints:
-        phase=V.wildcard(V.PHASES),
+        phase=V.wildcard(F.GENERAL_PHASES),
     conda:
         "../envs/replicate.yaml"
     shell:

@@ -1,8 +1,8 @@
 # The general-fault study (issue 15): a free-joint fault in any joint. Outside the default
 # run: `snakemake --cores 2 general_faults`. The 56-mode Markov model (AAA plus the unlocked
 # and locked sets of each faulty joint), its coupled-Riccati design and LMI check, and the
-# game-theory and quasi-LPV designs of the new phases (faults of joints 1 and 3).
-from replicate.arm import faults as F
+# game-theory and quasi-LPV designs of the new phases (faults of joints 1 and 3: the rules
+# game_theory_gains and quasi_lpv_gains, whose phases are all seven, F.GENERAL_PHASES).
 from replicate.studies.general_faults import names as GF
 
 GF_CFG = config["general_faults"]
@@ -55,45 +55,6 @@ rule markov_general_check:
         "> {log} 2>&1"
 
 
-rule game_theory_general_gains:
-    input:
-        code=code("synth-game-theory-general"),
-    output:
-        gains=V.gains_pattern("game_theory"),
-    params:
-        cfg=lambda w: json.dumps(GF_CFG["game_theory"][w.phase], sort_keys=True),
-    log:
-        "logs/general_faults/game_theory_gains/{phase}.log",
-    wildcard_constraints:
-        phase=V.wildcard(F.NEW_FAULT_PHASES),
-    conda:
-        "../envs/replicate.yaml"
-    shell:
-        "python -m replicate synth-game-theory-general --phase {wildcards.phase} "
-        "--params {params.cfg:q} --out {output.gains:q} > {log} 2>&1"
-
-
-rule quasi_lpv_general_gains:
-    input:
-        arm=ARM,
-        code=code("synth-quasi-lpv-general"),
-    output:
-        gains=V.gains_pattern("quasi_lpv"),
-    params:
-        cfg=lambda w: json.dumps(
-            {**GF_CFG["quasi_lpv"][w.phase], "solver": config["quasi_lpv"]["solver"],
-             "seed": config["seed"]}, sort_keys=True),
-    log:
-        "logs/general_faults/quasi_lpv_gains/{phase}.log",
-    wildcard_constraints:
-        phase=V.wildcard(F.NEW_FAULT_PHASES),
-    conda:
-        "../envs/replicate.yaml"
-    shell:
-        "python -m replicate synth-quasi-lpv-general --phase {wildcards.phase} "
-        "--params {params.cfg:q} --arm {input.arm:q} --out {output.gains:q} > {log} 2>&1"
-
-
 rule simulate_fault:
     input:
         unpack(lambda w: GF.general_run_gains(int(w.joint), w.scenario, w.controller)),
@@ -105,9 +66,8 @@ rule simulate_fault:
         cfg=lambda w: json.dumps(
             {**json.loads(simulation_params(GF.SCENARIO_BASE[w.scenario])),
              "divergence": GF_CFG["divergence"]}, sort_keys=True),
-        gains=lambda w: " ".join(
-            f"{k}={v}"
-            for k, v in GF.general_run_gains(int(w.joint), w.scenario, w.controller).items()),
+        gains=lambda w: key_file_args(
+            GF.general_run_gains(int(w.joint), w.scenario, w.controller)),
     log:
         "logs/general_faults/simulate/{joint}_{scenario}/{controller}.log",
     wildcard_constraints:
@@ -144,8 +104,8 @@ rule general_faults_report:
         cfg=lambda w: json.dumps(
             {"experiments": {e: config["experiments"][e] for e in GF.SCENARIO_BASE.values()}},
             sort_keys=True),
-        runs=" ".join(f"{k}={v}" for k, v in GF_RUN_FILES.items()),
-        qlpv=" ".join(f"{k}={v}" for k, v in GF_QLPV_FILES.items()),
+        runs=key_file_args(GF_RUN_FILES),
+        qlpv=key_file_args(GF_QLPV_FILES),
     log:
         "logs/general_faults/report.log",
     conda:
@@ -167,8 +127,7 @@ rule general_faults_figure:
                    caption="../report/general_faults_figure.rst", category="General faults"),
     params:
         style=lambda w: json.dumps(config["figures"]["style"], sort_keys=True),
-        runs=lambda w: " ".join(
-            f"{k}={v}" for k, v in GF.general_figure_runs(int(w.joint)).items()),
+        runs=lambda w: key_file_args(GF.general_figure_runs(int(w.joint))),
     log:
         "logs/general_faults/figure_joint{joint}.log",
     wildcard_constraints:

@@ -111,10 +111,10 @@ rule markov_readings_table:
              "experiment": config["experiments"][V.MARKOV_READINGS_EXPERIMENT],
              "compare": {k: config["compare"][k] for k in ("claim_params", "energy_method")}},
             sort_keys=True),
-        gains=MR.name_file_args({r: MR.gains_file(MK, r) for r in MARKOV_READINGS}),
-        lmi=MR.name_file_args({r: MR.lmi_file(r) for r in MARKOV_READINGS}),
-        trajectories=MR.name_file_args({r: MR.trajectory_file(MK, r) for r in MARKOV_READINGS}),
-        runs=MR.name_file_args(MARKOV_COMPARED),
+        gains=key_file_args({r: MR.gains_file(MK, r) for r in MARKOV_READINGS}),
+        lmi=key_file_args({r: MR.lmi_file(r) for r in MARKOV_READINGS}),
+        trajectories=key_file_args({r: MR.trajectory_file(MK, r) for r in MARKOV_READINGS}),
+        runs=key_file_args(MARKOV_COMPARED),
     log:
         "logs/markov_readings_table.log",
     conda:

@@ -1,7 +1,9 @@
 # Quasi-LPV H-infinity synthesis of one control phase (Section IV).
 # The params hold exactly the config slice the design depends on: the phase's
 # quasi_lpv section, the solver and the seed of the certificate's random points.
-# quasi_lpv_gains makes the stored (certified) design; quasi_lpv_variant_gains the paper's
+# quasi_lpv_gains makes the stored (certified) design of any phase: the paper's three and the
+# four of faults in joints 1 and 3 (issue 15, general_faults.smk; slice
+# general_faults.quasi_lpv[phase]); quasi_lpv_variant_gains the paper's
 # zero-velocity variant from the same slice; quasi_lpv_envelope checks the quasi-LPV runs
 # against the certified envelope (A-QLPV-3, A-QLPV-14).
 
@@ -19,7 +21,7 @@ rule quasi_lpv_gains:
     log:
         "logs/quasi_lpv_gains/{phase}.log",
     wildcard_constraints:
-        phase=V.wildcard(V.PHASES),
+        phase=V.wildcard(F.GENERAL_PHASES),
     conda:
         "../envs/replicate.yaml"
     shell:
@@ -64,10 +66,8 @@ rule quasi_lpv_envelope:
                      category="Quasi-LPV certificate"),
         section=V.QUASI_LPV_ENVELOPE_SECTION,
     params:
-        gains=" ".join(shlex.quote(f"{p}={f}") for p, f in
-                       QLPV_FILES[V.QUASI_LPV_VARIANTS[0]].items()),
-        variant_gains=" ".join(shlex.quote(f"{p}={f}") for p, f in
-                               QLPV_FILES[QLPV_VARIANT].items()),
+        gains=key_file_args(QLPV_FILES[V.QUASI_LPV_VARIANTS[0]]),
+        variant_gains=key_file_args(QLPV_FILES[QLPV_VARIANT]),
     log:
         "logs/quasi_lpv_envelope.log",
     conda:

@@ -29,7 +29,7 @@ rule robustness_plants:
         item_plants=list(ROB_ITEMS.values()),
     params:
         cfg=json.dumps(ROB_STUDY, sort_keys=True),
-        item_files=" ".join(shlex.quote(f"{k}={v}") for k, v in ROB_ITEMS.items()),
+        item_files=key_file_args(ROB_ITEMS),
     log:
         "logs/robustness/plants.log",
     conda:
@@ -54,7 +54,7 @@ rule robustness_shard:
                         "simulation": config["simulation"], "brakes": config["brakes"],
                         "plant": config["plant"], "robustness": ROB_STUDY,
                         "compare": ROB_COMPARE}, sort_keys=True),
-        item_files=" ".join(shlex.quote(f"{k}={v}") for k, v in ROB_ITEMS.items()),
+        item_files=key_file_args(ROB_ITEMS),
     log:
         "logs/robustness/shard/{scatteritem}.log",
     conda:

@@ -60,7 +60,7 @@ use rule simulate as sens_simulate with:
         trajectory=sens_pattern(V.TRAJECTORY_PATTERN),
     params:
         cfg=lambda w: simulation_params(w.experiment, sens_config(w.variant)),
-        gains=lambda w: " ".join(f"{k}={v}" for k, v in sens_simulation_gains(w).items()),
+        gains=lambda w: key_file_args(sens_simulation_gains(w)),
     log:
         "logs/sensitivity/{variant}/simulate/{experiment}/{controller}.log",
     wildcard_constraints:
@@ -99,8 +99,7 @@ rule sens_gather:
     output:
         table=SENS_TABLE,
     params:
-        numbers=" ".join(f"{v.name}={S.variant_numbers(v.name)}"
-                         for v in SENS_VARIANTS),
+        numbers=key_file_args((v.name, S.variant_numbers(v.name)) for v in SENS_VARIANTS),
     log:
         "logs/sensitivity/gather.log",
     conda:

@@ -9,8 +9,10 @@ the Snakefile imports it at DAG-build time); the study's scenarios and files are
 * the faulty joints 1-3 and, for each, its configuration (``P`` at the joint) and its two
   phases, unlocked (``<conf>_u``) and locked (``<conf>_l``); joint 2 gives the paper's
   ``APA_u`` and ``APA_l``;
-* the 56 modes of the general Markov model: AAA (8), then the unlocked and locked sets of
-  joint 1, 2 and 3 (16 each).
+* the phases of a Markov model of faults in some joints (:func:`markov_phases`): AAA, then
+  the unlocked and locked phase of each faulty joint; the paper's 24 modes, eq. (37), are
+  joint 2 alone (:data:`PAPER_FAULT_JOINTS`), the 56 modes of the general model joints 1-3
+  (:data:`GENERAL_PHASES`); mode = 8 * phase index + point (:func:`markov_mode`).
 
 Examples
 --------
@@ -18,6 +20,8 @@ Examples
 (('PAA_u', 'PAA_l'), True)
 >>> len(GENERAL_PHASES), GENERAL_N_MODES
 (7, 56)
+>>> markov_phases(PAPER_FAULT_JOINTS)
+('AAA', 'APA_u', 'APA_l')
 """
 
 from __future__ import annotations
@@ -34,6 +38,9 @@ from replicate.core.vocabulary import (
 
 __all__ = [
     "FAULT_JOINTS",
+    "PAPER_FAULT_JOINTS",
+    "markov_phases",
+    "markov_mode",
     "fault_configuration",
     "FAULT_PHASES",
     "FAULT_PHASE_PARTITIONS",
@@ -48,6 +55,9 @@ __all__ = [
 
 FAULT_JOINTS = (1, 2, 3)
 """The joints that can fail (1-based, as in the paper)."""
+
+PAPER_FAULT_JOINTS = (2,)
+"""The faulty joint of the paper's Markov model (Section VII: 24 modes, eq. (37))."""
 
 
 def fault_configuration(joint: int) -> str:
@@ -94,11 +104,41 @@ NEW_FAULT_PHASES = tuple(p for j in FAULT_JOINTS for p in FAULT_PHASES[j]
                          if p not in PHASE_PARTITIONS)
 """The phases that the paper does not design (faults of joints 1 and 3)."""
 
-GENERAL_PHASES = (AAA, *(p for j in FAULT_JOINTS for p in FAULT_PHASES[j]))
+def markov_phases(faulty_joints=FAULT_JOINTS) -> tuple[str, ...]:
+    """The phases of the Markov model of faults in ``faulty_joints``, in mode order: AAA,
+    then the unlocked and locked phase of each faulty joint (in the order given).
+
+    >>> markov_phases((1, 3))
+    ('AAA', 'PAA_u', 'PAA_l', 'AAP_u', 'AAP_l')
+    """
+    joints = tuple(faulty_joints)
+    if not joints or len(set(joints)) != len(joints) or any(
+            j not in FAULT_JOINTS for j in joints):
+        raise ValueError(f"faulty joints = {list(joints)!r}: expected distinct joints of "
+                         f"{list(FAULT_JOINTS)}")
+    return (AAA, *(p for j in joints for p in FAULT_PHASES[j]))
+
+
+GENERAL_PHASES = markov_phases(FAULT_JOINTS)
 """The phases of the general Markov model in mode order: AAA, then joint 1, 2, 3."""
+assert markov_phases(PAPER_FAULT_JOINTS) == (AAA, APA_U, APA_L)  # the paper's 24 modes
 
 GENERAL_N_MODES = len(GENERAL_PHASES) * OPERATION_POINTS
 """8 + 3 x 16 = 56 modes."""
+
+
+def markov_mode(phase: str, point: int, phases=GENERAL_PHASES) -> int:
+    """Mode (1-based) of a phase and a Table III point (1..8) in the Markov model of the
+    phases ``phases`` (:func:`markov_phases`): ``8 * phases.index(phase) + point``.
+
+    >>> markov_mode(APA_U, 6, markov_phases(PAPER_FAULT_JOINTS)), markov_mode(APA_U, 6)
+    (14, 30)
+    """
+    if phase not in phases:
+        raise ValueError(f"phase = {phase!r}: expected one of {', '.join(phases)}")
+    if not 1 <= int(point) <= OPERATION_POINTS:
+        raise ValueError(f"point = {point!r}: operation points are 1..{OPERATION_POINTS}")
+    return tuple(phases).index(phase) * OPERATION_POINTS + int(point)
 
 
 def general_mode(phase: str, point: int) -> int:
@@ -107,8 +147,4 @@ def general_mode(phase: str, point: int) -> int:
     >>> general_mode(APA_U, 1), general_mode("AAP_l", 8)
     (25, 56)
     """
-    if phase not in GENERAL_PHASES:
-        raise ValueError(f"phase = {phase!r}: expected one of {', '.join(GENERAL_PHASES)}")
-    if not 1 <= int(point) <= OPERATION_POINTS:
-        raise ValueError(f"point = {point!r}: operation points are 1..{OPERATION_POINTS}")
-    return GENERAL_PHASES.index(phase) * OPERATION_POINTS + int(point)
+    return markov_mode(phase, point, GENERAL_PHASES)

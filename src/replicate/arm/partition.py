@@ -11,6 +11,12 @@ three possibilities of Section III:
 
 Joints are numbered from 1 as in the paper; internally indices start at 0.
 
+The partitions of every phase: :data:`PARTITIONS`, the paper's three control phases, and
+:data:`GENERAL_PARTITIONS`, all seven phases of the fault in any joint
+(:data:`replicate.arm.faults.GENERAL_PHASES`: the paper's three, the very same objects, and
+the four of faults in joints 1 and 3, checked against the rules of Section III by
+:meth:`Partition.from_spec`).
+
 Examples
 --------
 >>> p = Partition.from_spec("APA", controlled=[2, 3])   # phase APA_u of Section VI-B
@@ -18,6 +24,10 @@ Examples
 ((0, 2), (1,), (1, 2), (0,))
 >>> Partition.from_spec("APA", controlled=[1, 3], locked=[2]).possibility
 3
+>>> GENERAL_PARTITIONS["PAA_u"].label, GENERAL_PARTITIONS["AAP_l"].label
+('PAA[c=1,3;l=]', 'AAP[c=1,2;l=3]')
+>>> GENERAL_PARTITIONS["APA_u"] is PARTITIONS["APA_u"]
+True
 """
 
 from __future__ import annotations
@@ -28,9 +38,11 @@ from functools import cached_property
 import numpy as np
 
 from replicate.arm import model
+from replicate.arm.faults import FAULT_PHASE_PARTITIONS, GENERAL_PHASES
 from replicate.core.vocabulary import CONFIGURATIONS, PHASE_PARTITIONS
 
-__all__ = ["CONFIGURATIONS", "Partition", "ReducedDynamics", "reduced_dynamics", "PARTITIONS"]
+__all__ = ["CONFIGURATIONS", "Partition", "ReducedDynamics", "reduced_dynamics", "PARTITIONS",
+           "GENERAL_PARTITIONS"]
 
 
 def _joint_list(name: str, joints, n: int) -> tuple[int, ...]:
@@ -283,3 +295,12 @@ PARTITIONS = {
 }
 """Phase name -> :class:`Partition` of the three control phases of Sections VI-VII
 (from :data:`replicate.core.vocabulary.PHASE_PARTITIONS`)."""
+
+GENERAL_PARTITIONS = {
+    ph: PARTITIONS[ph] if ph in PARTITIONS else Partition.from_spec(
+        FAULT_PHASE_PARTITIONS[ph][0], controlled=list(FAULT_PHASE_PARTITIONS[ph][1]),
+        locked=list(FAULT_PHASE_PARTITIONS[ph][2]))
+    for ph in GENERAL_PHASES
+}
+"""Phase -> :class:`Partition` of all seven phases (a fault in any joint, issue 15), in the
+mode order of the general Markov model (:data:`replicate.arm.faults.GENERAL_PHASES`)."""

@@ -1,5 +1,7 @@
 """Helpers shared by the command functions.
 
+Standard library only: the workflow imports :func:`key_file_args` at DAG-build time.
+
 Examples
 --------
 >>> json_arg('{"a": 1}', "--params")
@@ -14,9 +16,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 from pathlib import Path
 
-__all__ = ["parser", "json_arg", "read_arm", "existing_file", "key_files"]
+__all__ = ["parser", "json_arg", "read_arm", "existing_file", "key_files", "key_file_args"]
 
 
 def parser(command: str, doc: str | None) -> argparse.ArgumentParser:
@@ -59,6 +62,19 @@ def key_files(items, what: str, key: str = "NAME", *, check: bool = True) -> dic
             raise ValueError(f"{what} {item!r}: expected {key}=FILE")
         out[name] = str(existing_file(path, f"{what} {name}")) if check else path
     return out
+
+
+def key_file_args(files) -> str:
+    """The ``KEY=FILE`` shell arguments of ``{key: file}`` (or ``(key, file)`` pairs), each
+    shell-quoted: what a rule writes for a command that reads them with :func:`key_files`.
+
+    >>> key_file_args({"paper": "a b.parquet", "toolbox": "c.parquet"})
+    "'paper=a b.parquet' toolbox=c.parquet"
+    >>> key_files(["paper=a b.parquet"], "--gains", check=False)
+    {'paper': 'a b.parquet'}
+    """
+    items = files.items() if hasattr(files, "items") else files
+    return " ".join(shlex.quote(f"{k}={v}") for k, v in items)
 
 
 def read_arm(path: str):

@@ -33,7 +33,7 @@ def markov_reading_lmi(argv: list[str]) -> int:
     """``markov-reading-lmi --gains FILE --reference CSV... --out JSON``: the LMI optimum of
     one reading's design, the Riccati conditions at the paper's gamma and gamma_min with
     W scaled to the paper's value (:func:`replicate.studies.markov_readings.account.lmi_check`)."""
-    from replicate.core.io import atomic_write, read_gains
+    from replicate.core.io import atomic_write, load_gains
     from replicate.studies.markov_readings.account import lmi_check
 
     ap = parser("markov-reading-lmi", markov_reading_lmi.__doc__)
@@ -42,8 +42,8 @@ def markov_reading_lmi(argv: list[str]) -> int:
                     help="reference tables (data/reference/gamma.csv)")
     ap.add_argument("--out", required=True, type=Path, help="JSON to write")
     args = ap.parse_args(argv)
-    mats, meta = read_gains(existing_file(args.gains, "gains file"))
-    out = lmi_check(mats, meta, _paper_gamma(args.reference))
+    out = lmi_check(load_gains(existing_file(args.gains, "gains file")),
+                    _paper_gamma(args.reference))
     print(f"reading {out['reading']}: gamma_min = {out['gamma_min']:.6g}, LMI "
           f"{out['gamma_lmi']:.6g} ({out['lmi_status']}, {out['lmi_time_s']:.2f} s); gamma = "
           f"{out['paper_gamma']:g} {'feasible' if out['paper_gamma_feasible'] else 'infeasible'}"
@@ -71,7 +71,7 @@ def simulate_markov_reading(argv: list[str]) -> int:
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     gains = str(existing_file(args.gains, f"gains file of reading {args.reading}"))
-    _, gmeta = io.read_gains(gains)
+    gmeta = io.load_gains(gains).metadata
     if gmeta.get("reading") != args.reading:
         raise ValueError(f"--gains {gains}: holds reading {gmeta.get('reading')!r}, not "
                          f"{args.reading!r}")

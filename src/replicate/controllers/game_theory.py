@@ -37,10 +37,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from replicate.arm import model
-from replicate.arm.partition import PARTITIONS, Partition, reduced_dynamics
+from replicate.arm.partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
+from replicate.arm.partition import Partition, reduced_dynamics
 from replicate.arm.state import error_state
-from replicate.core import io
 from replicate.core.errors import SynthesisError
+from replicate.core.io import Gains
 from replicate.theory.result import SolverInfo, SynthesisResult
 
 __all__ = ["GameTheoryDesign", "design", "design_matrices", "synthesize",
@@ -237,12 +238,19 @@ def synthesize(phase: str, params: dict) -> SynthesisResult:
     return SynthesisResult("game_theory", phase, d.gamma, d.gains(), d.info, meta, design=d)
 
 
-def controller_from_gains(path, phase: str, arm: model.ArmParameters) -> GameTheoryController:
-    """Build the controller of ``phase`` from a stored gains file; ``arm`` is Table I."""
+def controller_from_gains(gains: Gains, phase: str,
+                          arm: model.ArmParameters) -> GameTheoryController:
+    """Build the controller of ``phase`` from a stored design
+    (:func:`replicate.core.io.load_gains`); ``arm`` is Table I.
+
+    >>> controller_from_gains(Gains({"T0": np.eye(6)}, path="g.parquet"), "AAA", None)
+    Traceback (most recent call last):
+    ...
+    ValueError: g.parquet: gains table lacks 'R'
+    """
     if phase not in PARTITIONS:
         raise ValueError(f"phase = {phase!r}: expected one of {', '.join(PARTITIONS)}")
-    gains, _ = io.read_gains(path)
     for name in ("T0", "R"):
         if name not in gains:
-            raise ValueError(f"{path}: gains table lacks {name!r}")
+            raise ValueError(f"{gains.path or 'game-theory gains'}: gains table lacks {name!r}")
     return GameTheoryController(gains["T0"], gains["R"], PARTITIONS[phase], arm)

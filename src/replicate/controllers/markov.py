@@ -21,13 +21,24 @@ in :mod:`replicate.theory.mjls` (LMI cross-checks: :mod:`~replicate.theory.mjls_
    erased, across a jump. The passive joint's input column is zero and ``W = B`` (the
    disturbance enters as a torque, eq. (36)).
 
-2. **Transition matrix** of the block form (37): :mod:`replicate.theory.transition`.
+   The same code path builds the model of a fault in any joint (issue 15): the faulty
+   joints are an argument (``faulty_joints``; joint 2 alone, the default, is the paper's 24
+   modes; joints 1-3 the 56 modes of :data:`replicate.arm.faults.GENERAL_PHASES`), the
+   phases are :func:`replicate.arm.faults.markov_phases` and their partitions
+   :data:`replicate.arm.partition.GENERAL_PARTITIONS`; mode = 8 * phase index + point.
+
+2. **Transition matrix** of the block form (37) and its generalisation:
+   :mod:`replicate.arm.fault_transition` (checked and read by
+   :mod:`replicate.theory.transition`).
 
 3. **Synthesis** (:func:`synthesize`): the coupled Riccati equations of Section VII-B with a
    gamma bisection (:func:`replicate.theory.mjls.synthesize`), as a
    :class:`~replicate.theory.result.SynthesisResult`.
 
-4. :func:`controller_from_gains` builds the sampled controller used by the simulator.
+4. :func:`controller_from_gains` builds the sampled controller used by the simulator from
+   a :class:`~replicate.core.io.Gains` object; :func:`mjls_from_gains` gives the stored
+   design model; its independent LMI check is
+   :func:`replicate.theory.mjls_lmi.lmi_check` with the symmetry :func:`mode_symmetry`.
 
 Examples
 --------
@@ -47,9 +58,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from replicate.arm import model
+from replicate.arm.faults import PAPER_FAULT_JOINTS, markov_mode, markov_phases
 from replicate.arm.linearize import linearize
-from replicate.arm.partition import PARTITIONS
+from replicate.arm.partition import GENERAL_PARTITIONS
 from replicate.arm.state import error_state
+from replicate.core.io import Gains
 from replicate.core.vocabulary import OPERATION_POINTS, PHASES
 from replicate.theory.mjls import MJLS, spectral_radius_L
 from replicate.theory.mjls import synthesize as mjls_synthesize
@@ -66,10 +79,12 @@ __all__ = [
     "operation_point",
     "mode_of",
     "check_params",
+    "check_pd_gains",
     "build_markov_model",
     "synthesize",
     "MarkovController",
     "controller_from_gains",
+    "mjls_from_gains",
 ]
 
 N_POINTS = OPERATION_POINTS
@@ -97,18 +112,20 @@ RHO_L_MEANING = (
 )
 
 
-def mode_symmetry() -> list[int]:
-    """The symmetry of the 24 modes (0-based permutation): Table III points ``p`` and
-    ``p xor 1`` (only q1 differs) swapped in every phase.
+def mode_symmetry(n_phases: int = len(PHASES)) -> list[int]:
+    """The symmetry of the ``8 n_phases`` modes (0-based permutation; default the 24 modes):
+    Table III points ``p`` and ``p xor 1`` (only q1 differs) swapped in every phase.
 
     ``M`` does not depend on ``q1`` (Appendix), so the two points have the same model, and
-    the transition matrix (37) treats the points of a phase alike; the LMI oracle uses it
-    to halve its size (:func:`replicate.theory.mjls_lmi.lump`, which checks it).
+    the transition matrix (37) (and its generalisation) treats the points of a phase
+    alike; the LMI oracle uses it to halve its size
+    (:func:`replicate.theory.mjls_lmi.lump`, which checks it).
 
-    >>> mode_symmetry()[:4], mode_symmetry()[16:18]
-    ([1, 0, 3, 2], [17, 16])
+    >>> mode_symmetry()[:4], mode_symmetry()[16:18], mode_symmetry(7)[54:]
+    ([1, 0, 3, 2], [17, 16], [55, 54])
     """
-    return [N_POINTS * (k // N_POINTS) + ((k % N_POINTS) ^ 1) for k in range(N_MODES)]
+    return [N_POINTS * (k // N_POINTS) + ((k % N_POINTS) ^ 1)
+            for k in range(n_phases * N_POINTS)]
 
 
 def linearization_points(points_deg) -> np.ndarray:
@@ -139,12 +156,9 @@ def operation_point(q, boundary_deg: float) -> int:
 
 
 def mode_of(phase: str, point: int) -> int:
-    """Markov mode (1..24) of a phase and a Table III point (1..8)."""
-    if phase not in PHASES:
-        raise ValueError(f"phase = {phase!r}: expected one of {', '.join(PHASES)}")
-    if not 1 <= int(point) <= N_POINTS:
-        raise ValueError(f"point = {point!r}: operation points are 1..{N_POINTS}")
-    return PHASES.index(phase) * N_POINTS + int(point)
+    """Markov mode (1..24) of a phase and a Table III point (1..8) in the paper's model
+    (:func:`replicate.arm.faults.markov_mode` of its phases)."""
+    return markov_mode(phase, point, PHASES)
 
 
 def _matrix(value, key: str, shape: tuple[int, int]) -> np.ndarray:
@@ -170,12 +184,13 @@ CHOICES = {"pd_discretization": ("sampled", "continuous"),
            "sign": ("consistent", "printed")}
 
 
-def check_params(cfg: dict) -> dict:
+def check_params(cfg: dict, phases=PHASES) -> dict:
     """Check the semantics of the validated ``markov`` config slice; return a copy.
 
     The schema (``config/schema.yaml``) gives the structure and the defaults; this adds the
     rules it cannot express (the area boundary between the two points, the shape of each
-    phase's PD gains) and names a missing key when the slice was written by hand.
+    phase's PD gains, for every phase of ``phases``) and names a missing key when the slice
+    was written by hand.
 
     Raises
     ------
@@ -220,39 +235,51 @@ def check_params(cfg: dict) -> dict:
             raise ValueError(f"markov.{key} = {out[key]!r}: must be one of {list(allowed)}")
     if not isinstance(out["reading"], str) or not out["reading"]:
         raise ValueError(f"markov.reading = {out['reading']!r}: must be a reading's name")
-    out["pd_gains"] = _check_pd_gains(out["pd_gains"])
+    out["pd_gains"] = check_pd_gains(out["pd_gains"], phases)
     return out
 
 
-def _check_pd_gains(gains) -> dict:
+def check_pd_gains(gains, phases=PHASES, key: str = "markov.pd_gains") -> dict:
+    """The preliminary PD gains ``{phase: {KP, KD}}`` of ``phases``, checked (each an
+    ``n_active x n_controlled`` matrix of the phase's partition) and as lists.
+
+    >>> check_pd_gains({"AAP_l": {"KP": [[1, 0], [0, 1], [0, 0]]}}, ["AAP_l"], "pd")
+    Traceback (most recent call last):
+    ...
+    ValueError: pd.AAP_l.KP = [[1, 0], [0, 1], [0, 0]]: must be a 2x2 matrix
+    """
     if not isinstance(gains, dict):
-        raise ValueError(f"markov.pd_gains = {gains!r}: must map {', '.join(PHASES)} to KP/KD")
+        raise ValueError(f"{key} = {gains!r}: must map {', '.join(phases)} to KP/KD")
     pd = {}
-    for ph in PHASES:
-        part = PARTITIONS[ph]
+    for ph in phases:
+        part = GENERAL_PARTITIONS[ph]
         shape = (len(part.active), len(part.controlled))
         entry = gains.get(ph)
         if not isinstance(entry, dict):
-            raise ValueError(f"markov.pd_gains.{ph} = {entry!r}: needs KP and KD")
-        pd[ph] = {k: _matrix(entry.get(k), f"markov.pd_gains.{ph}.{k}", shape).tolist()
+            raise ValueError(f"{key}.{ph} = {entry!r}: needs KP and KD")
+        pd[ph] = {k: _matrix(entry.get(k), f"{key}.{ph}.{k}", shape).tolist()
                   for k in ("KP", "KD")}
     return pd
 
 
 @dataclass(frozen=True)
 class MarkovModel:
-    """The 24-mode model of Section VII-A plus what the controller needs.
+    """The N-mode model of Section VII-A (N = 24 for the paper) plus what the controller
+    needs.
 
     Attributes
     ----------
     system : MJLS
         ``A, B, W, C, D, P`` of the design.
-    K : ndarray, shape (24, 3, 6)
+    K : ndarray, shape (N, 3, 6)
         Embedded preliminary PD gains ``[K_P K_D]`` (``tau = u - K x``).
-    q_lin : ndarray, shape (24, 3)
+    q_lin : ndarray, shape (N, 3)
         Linearization point of each mode in rad.
-    phase_index, point : ndarray of int, shape (24,)
-        Phase (0 AAA, 1 APA_u, 2 APA_l) and Table III point (1..8) of each mode.
+    phase_index, point : ndarray of int, shape (N,)
+        Phase (index in ``phases``: 0 AAA, 1 APA_u, 2 APA_l for the paper) and Table III
+        point (1..8) of each mode.
+    phases : tuple of str
+        The phases in mode order (:func:`replicate.arm.faults.markov_phases`).
     """
 
     system: MJLS
@@ -262,6 +289,7 @@ class MarkovModel:
     point: np.ndarray
     Ts: float
     settings: dict = field(default_factory=dict)
+    phases: tuple[str, ...] = PHASES
 
 
 def _zoh(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
@@ -273,17 +301,23 @@ def _zoh(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarra
     return Ad, Bd
 
 
-def build_markov_model(cfg: dict, P, params: model.ArmParameters) -> MarkovModel:
-    """Linearize, discretize and embed the 24 modes of Section VII-A.
+def build_markov_model(cfg: dict, P, params: model.ArmParameters,
+                       faulty_joints=PAPER_FAULT_JOINTS) -> MarkovModel:
+    """Linearize, discretize and embed the modes of Section VII-A (24 for the paper).
 
     Parameters
     ----------
     cfg : dict
-        The ``markov`` config slice (checked with :func:`check_params`).
-    P : array_like, shape (24, 24)
-        Transition matrix of eq. (37).
+        The ``markov`` config slice (checked with :func:`check_params`), with the PD gains
+        of every phase of the model.
+    P : array_like, shape (N, N)
+        Transition matrix of eq. (37) (:mod:`replicate.arm.fault_transition`).
     params : ArmParameters
         Arm parameters (Table I).
+    faulty_joints : sequence of int
+        The joints that can fail: ``(2,)`` is the paper's model, eq. (37); ``(1, 2, 3)``
+        the 56-mode general model (issue 15). The phases are
+        :func:`replicate.arm.faults.markov_phases` of them.
 
     Returns
     -------
@@ -303,23 +337,25 @@ def build_markov_model(cfg: dict, P, params: model.ArmParameters) -> MarkovModel
     Examples
     --------
     >>> from replicate.config import load_config
-    >>> from replicate.theory.transition import transition_from_blocks
+    >>> from replicate.arm.fault_transition import transition_from_blocks
     >>> mm = build_markov_model(load_config()["markov"], transition_from_blocks(),
     ...                         model.load_parameters())
     >>> mm.system.A.shape, mm.system.B.shape, int(mm.point[13]), int(mm.phase_index[13])
     ((24, 6, 6), (24, 6, 3), 6, 1)
     """
-    cfg = check_params(cfg)
+    phases = markov_phases(faulty_joints)
+    cfg = check_params(cfg, phases)
     pts = linearization_points(cfg["points_deg"])
-    modes = [_mode(PARTITIONS[ph], pts[p], cfg["pd_gains"][ph], cfg, params)
-             for ph in PHASES for p in range(N_POINTS)]
+    modes = [_mode(GENERAL_PARTITIONS[ph], pts[p], cfg["pd_gains"][ph], cfg, params)
+             for ph in phases for p in range(N_POINTS)]
     A, B, K, C, D = (np.stack(m) for m in zip(*modes, strict=True))
     # W = s B: the disturbance enters as a torque, eq. (36), scaled by disturbance_scale
     system = MJLS(A=A, B=B, W=cfg["disturbance_scale"] * B, C=C, D=D, P=P)
-    return MarkovModel(system=system, K=K, q_lin=np.tile(pts, (len(PHASES), 1)),
-                       phase_index=np.repeat(np.arange(len(PHASES)), N_POINTS),
-                       point=np.tile(np.arange(1, N_POINTS + 1), len(PHASES)),
-                       Ts=cfg["Ts"], settings=cfg)
+    n_ph = len(phases)
+    return MarkovModel(system=system, K=K, q_lin=np.tile(pts, (n_ph, 1)),
+                       phase_index=np.repeat(np.arange(n_ph), N_POINTS),
+                       point=np.tile(np.arange(1, N_POINTS + 1), n_ph),
+                       Ts=cfg["Ts"], settings=cfg, phases=phases)
 
 
 def _mode(part, q0, pd: dict, cfg: dict, params) -> tuple[np.ndarray, ...]:
@@ -360,33 +396,34 @@ def _mode(part, q0, pd: dict, cfg: dict, params) -> tuple[np.ndarray, ...]:
 class MarkovController:
     """Sampled Markov-jump controller ``tau = (F_mode - K_mode) x`` of one phase.
 
-    The mode is ``8 * phase + point`` with the point chosen from the *actual* joint
+    The mode is ``8 * phase index + point`` with the point chosen from the *actual* joint
     positions (:func:`operation_point`); ``x = [q - q^d; dq - dq^d]``; ``u = F_mode x``
     and ``tau = u - K_mode x`` (preliminary PD, same convention as the design).
 
     Parameters
     ----------
-    F, K : ndarray, shape (24, 3, 6)
-        H-infinity gains and embedded PD gains.
+    F, K : ndarray, shape (N, 3, 6)
+        H-infinity gains and embedded PD gains (N = 8 x the number of phases).
     phase : str
-        ``"AAA"``, ``"APA_u"`` or ``"APA_l"``.
+        One of ``phases``: ``"AAA"``, ``"APA_u"`` or ``"APA_l"`` for the paper's design.
     boundary_deg : float
         Area boundary of :func:`operation_point`.
+    phases : sequence of str
+        The design's phases in mode order (default: the paper's three;
+        :func:`replicate.arm.faults.markov_phases`).
     """
 
-    PHASES: tuple[str, ...] = PHASES
-    """The design's phases, in mode order (a model with more phases subclasses this)."""
-
-    def __init__(self, F, K, phase: str, boundary_deg: float) -> None:
-        if phase not in self.PHASES:
-            raise ValueError(f"phase = {phase!r}: expected one of {', '.join(self.PHASES)}")
+    def __init__(self, F, K, phase: str, boundary_deg: float, phases=PHASES) -> None:
+        self.phases = tuple(phases)
+        if phase not in self.phases:
+            raise ValueError(f"phase = {phase!r}: expected one of {', '.join(self.phases)}")
         F = np.asarray(F, dtype=float)
         K = np.asarray(K, dtype=float)
-        shape = (len(self.PHASES) * N_POINTS, N_JOINTS, N_STATE)
+        shape = (len(self.phases) * N_POINTS, N_JOINTS, N_STATE)
         if F.shape != shape or K.shape != F.shape:
             raise ValueError(f"Markov gains: F {F.shape} and K {K.shape} must be {shape}")
         self.phase = phase
-        self.offset = self.PHASES.index(phase) * N_POINTS
+        self.offset = self.phases.index(phase) * N_POINTS
         self._total = F - K  # tau = u - K x = (F - K) x
         self._boundary = math.radians(boundary_deg)
         self._mode = float("nan")
@@ -403,41 +440,55 @@ class MarkovController:
         return {"mode": self._mode}
 
 
-def controller_from_gains(path, phase: str, arm=None) -> MarkovController:
-    """Build the phase's controller from ``results/gains/markov/uarm2.parquet``.
+def controller_from_gains(gains: Gains, phase: str, arm=None) -> MarkovController:
+    """Build the phase's controller from a Markov design's gains
+    (``results/gains/markov/uarm2.parquet``, or the 56-mode ``uarm2_general.parquet``:
+    the design's phases are its ``phase_order``), read by
+    :func:`replicate.core.io.load_gains`.
 
     ``arm`` is accepted for the common controller interface and not used: the Markov-jump
     law is linear in the tracking error and needs no model.
 
-    >>> controller_from_gains("missing.parquet", "AAA")
+    >>> controller_from_gains(Gains({"F": np.zeros((24, 3, 6))}, path="g.parquet"), "AAA")
     Traceback (most recent call last):
     ...
-    FileNotFoundError: missing.parquet: parquet input not found
+    ValueError: g.parquet: gains table has no 'K' entry (Markov gains?)
     """
-    from replicate.core.io import read_gains
-
-    mats, meta = read_gains(path)
+    where = gains.path or "Markov gains"
     for key in ("F", "K"):
-        if key not in mats:
-            raise ValueError(f"{path}: gains table has no {key!r} entry (Markov gains?)")
+        if key not in gains:
+            raise ValueError(f"{where}: gains table has no {key!r} entry (Markov gains?)")
+    meta = gains.metadata
     if "area_boundary_deg" not in meta:
-        raise ValueError(f"{path}: gains metadata has no 'area_boundary_deg'")
-    boundary = float(meta["area_boundary_deg"])
-    return MarkovController(mats["F"], mats["K"], phase, boundary_deg=boundary)
+        raise ValueError(f"{where}: gains metadata has no 'area_boundary_deg'")
+    return MarkovController(gains["F"], gains["K"], phase,
+                            boundary_deg=float(meta["area_boundary_deg"]),
+                            phases=meta.get("phase_order", PHASES))
 
 
-def synthesize(cfg: dict, P, arm: model.ArmParameters, *,
+def mjls_from_gains(gains) -> MJLS:
+    """The design's MJLS ``A, B, W, C, D, P`` as stored in a Markov gains file (a
+    :class:`~replicate.core.io.Gains` or a mapping of its matrices)."""
+    return MJLS(A=gains["A"], B=gains["B"], W=gains["W"], C=gains["C"], D=gains["D"],
+                P=gains["P"])
+
+
+def synthesize(cfg: dict, P, arm: model.ArmParameters, *, faulty_joints=PAPER_FAULT_JOINTS,
                transition_source: str = "", arm_source: str = "") -> SynthesisResult:
     """The Markov-jump H-infinity design of Section VII: model, bisection, gains.
 
     Parameters
     ----------
     cfg : dict
-        The validated ``markov`` config slice.
-    P : array_like, shape (24, 24)
-        Transition matrix of eq. (37).
+        The validated ``markov`` config slice (with the PD gains of every phase).
+    P : array_like, shape (N, N)
+        Transition matrix of eq. (37) or its generalisation.
     arm : ArmParameters
         Table I.
+    faulty_joints : sequence of int
+        ``(2,)``: the paper's 24 modes (phase ``all``); ``(1, 2, 3)``: the 56-mode design
+        of issue 15 (phase ``general``; the metadata add its phase order, partitions and
+        ``n_modes``). See :func:`build_markov_model`.
     transition_source, arm_source : str
         Where ``P`` and ``arm`` were read from (recorded in the metadata).
 
@@ -454,7 +505,7 @@ def synthesize(cfg: dict, P, arm: model.ArmParameters, *,
         If ``gamma_max`` is infeasible (status, gamma and settings in the message).
     """
     t0 = time.perf_counter()
-    mm = build_markov_model(cfg, P, arm)
+    mm = build_markov_model(cfg, P, arm, faulty_joints)
     cfg = mm.settings
     t_model = time.perf_counter() - t0
     res = mjls_synthesize(mm.system, gamma_tol=cfg["gamma_bisection_tol"],
@@ -462,8 +513,26 @@ def synthesize(cfg: dict, P, arm: model.ArmParameters, *,
                           max_iter=cfg["riccati_max_iter"])
     res.info.setup_time_s = t_model
     gains, meta = _gains_and_metadata(mm, res, arm, transition_source, arm_source)
-    return SynthesisResult("markovian", "all", res.gamma, gains, res.info, meta,
-                           design=(mm, res))
+    paper = mm.phases == PHASES
+    if not paper:
+        meta.update(_general_metadata(mm.phases))
+    return SynthesisResult("markovian", "all" if paper else "general", res.gamma, gains,
+                           res.info, meta, design=(mm, res))
+
+
+def _general_metadata(phases) -> dict:
+    """The metadata a design of faults beyond joint 2 adds (issue 15): phase order, mode
+    indexing, partitions and the number of modes."""
+    return {
+        "paper": "Siqueira & Terra 2004, Section VII, generalised to a fault in any joint "
+                 "(issue 15)",
+        "phase_order": list(phases),
+        "configuration_index": {str(i): ph for i, ph in enumerate(phases)},
+        "partitions": {ph: GENERAL_PARTITIONS[ph].label for ph in phases},
+        "k_index": f"k = mode - 1 (mode = {N_POINTS} * phase index + point; phases "
+                   f"{', '.join(phases)})",
+        "n_modes": len(phases) * N_POINTS,
+    }
 
 
 def _gains_and_metadata(mm: MarkovModel, res, arm, transition_source: str,

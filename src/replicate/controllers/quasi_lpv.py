@@ -44,11 +44,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from replicate.arm import model as arm
-from replicate.arm.fault_partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
+from replicate.arm.partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
 from replicate.arm.partition import Partition, reduced_dynamics
 from replicate.arm.state import error_state, velocity_first
 from replicate.controllers import quasi_lpv_envelope as envelope
 from replicate.controllers.quasi_lpv_params import KEYS, DesignSpec, parse_params
+from replicate.core.io import Gains
 from replicate.core.vocabulary import QUASI_LPV_VARIANTS as VARIANTS
 from replicate.theory import lmi, xn_iteration
 from replicate.theory.result import STATUS_OK, SolverInfo, SynthesisResult
@@ -421,12 +422,11 @@ class QuasiLPVController:
         return dict(self._last)
 
 
-def controller_from_gains(path, phase: str, arm_params: arm.ArmParameters) -> QuasiLPVController:
-    """Load ``results/gains/quasi_lpv/<phase>.parquet`` and return its controller."""
-    from replicate.core.io import read_gains
-
-    gains, meta = read_gains(path)
-    return QuasiLPVController(gains, meta, phase, arm_params)
+def controller_from_gains(gains: Gains, phase: str,
+                          arm_params: arm.ArmParameters) -> QuasiLPVController:
+    """The controller of a stored design (``results/gains/quasi_lpv/<phase>.parquet``, read
+    by :func:`replicate.core.io.load_gains`)."""
+    return QuasiLPVController(dict(gains.matrices), dict(gains.metadata), phase, arm_params)
 
 
 def summary(design: QuasiLPVDesign) -> str:

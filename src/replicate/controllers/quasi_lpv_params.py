@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from replicate.arm.fault_partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
+from replicate.arm.partition import GENERAL_PARTITIONS as PARTITIONS  # + issue 15 phases
 from replicate.theory import lmi
 from replicate.theory.lmi_program import SOLVERS
 

@@ -178,7 +178,8 @@ def build_simulation(name: str, cfg: dict, ctrl: Callable[[str], object],
 
 def controller_factory(controller: str, gains: dict[str, str],
                        arm: ArmParameters) -> Callable[[str], object]:
-    """``phase -> controller`` built from gain files (``{phase: path}``).
+    """``phase -> controller`` built from gain files (``{phase: path}``), each read as a
+    :class:`~replicate.core.io.Gains` for the controller's ``controller_from_gains``.
 
     The controller's module is :data:`replicate.core.vocabulary.CONTROLLER_MODULES`
     ``[controller]``; it is imported here, by name, so that a run imports only its own
@@ -189,13 +190,15 @@ def controller_factory(controller: str, gains: dict[str, str],
     if controller not in CONTROLLER_MODULES:
         raise ValueError(f"controller = {controller!r}: expected one of "
                          f"{', '.join(CONTROLLER_MODULES)}")
+    from replicate.core.io import load_gains
+
     mod = importlib.import_module(CONTROLLER_MODULES[controller])
 
     def make(phase: str):
         key = phase if phase in gains else "markov"
         if key not in gains:
             raise ValueError(f"controller {controller!r}, phase {phase!r}: no gains file given")
-        return mod.controller_from_gains(gains[key], phase, arm)
+        return mod.controller_from_gains(load_gains(gains[key]), phase, arm)
 
     return make
 

@@ -5,7 +5,9 @@
 * :func:`lmi_closed_loop_norm`: the H-infinity norm of a given closed loop ``u = F_i x``;
 * :func:`bounded_real_margin`: the closed-loop bounded-real inequality evaluated in numpy,
   the after-check of a result the solver calls ``optimal_inaccurate``;
-* :func:`lump`: the exact reduction of an MJLS by a symmetry of its modes.
+* :func:`lump`: the exact reduction of an MJLS by a symmetry of its modes;
+* :func:`lmi_check`: the check of a coupled-Riccati design by the LMI optimum (does it lie
+  in the bisection's final bracket?).
 
 Each mode's synthesis LMI is assembled as one sparse affine map of the decision vector
 (``vec M_i = T_i x + c_i``), so cvxpy canonicalises 24 matrix products instead of hundreds
@@ -31,11 +33,11 @@ import warnings
 
 import numpy as np
 
-from replicate.core.errors import LMIInaccurateError
+from replicate.core.errors import LMIInaccurateError, SynthesisError
 from replicate.theory.mjls import MJLS
 
 __all__ = ["lmi_synthesis", "lmi_closed_loop_norm",
-           "bounded_real_margin", "check_symmetry", "lump"]
+           "bounded_real_margin", "check_symmetry", "lump", "lmi_check"]
 
 CHECK_TOL = 1e-6
 """Relative tolerance of the after-check of an ``optimal_inaccurate`` result."""
@@ -357,3 +359,38 @@ def lmi_closed_loop_norm(sys: MJLS, F, *, solver: str = "CLARABEL", eps: float =
                 f"MJLS closed-loop norm: status 'optimal_inaccurate' at gamma = {gam:.6g} "
                 f"and the bounded-real check fails (relative margin {margin:.3g})")
     return {"status": prob.status, "gamma": gam, "solve_time_s": time.perf_counter() - t1}
+
+
+def lmi_check(system: MJLS, gamma: float, gamma_lower: float, symmetries=(), *,
+              what: str = "the MJLS design") -> dict:
+    """The independent check of a coupled-Riccati design of ``system``: the LMI synthesis
+    optimum (:func:`lmi_synthesis`, interior point, no Riccati), on the exact lumped
+    reduction by ``symmetries`` (:func:`lump`) when any are given.
+
+    Returns ``gamma_lmi``, ``lmi_status``, ``lmi_margin``, ``lmi_modes_solved``,
+    ``lmi_time_s``, ``lumped`` (whether symmetries were used), ``gamma_riccati``
+    (``gamma``), ``gamma_lower`` and ``bracketed``: whether the LMI optimum lies in the
+    Riccati bisection's final bracket ``[gamma_lower, gamma]`` (relative slack 1e-6).
+
+    Raises
+    ------
+    SynthesisError
+        If the LMI problem is not solved (``what`` and its status in the message).
+
+    >>> s = MJLS(A=[[[1.2]]], B=[[[1.0]]], W=[[[1.0]]], C=[[[1.0], [0.0]]],
+    ...          D=[[[0.0], [1.0]]], P=[[1.0]])
+    >>> c = lmi_check(s, 1.57, 1.55)
+    >>> round(c["gamma_lmi"], 4), c["bracketed"], c["lumped"]
+    (1.5621, True, False)
+    """
+    t0 = time.perf_counter()
+    symmetries = [list(p) for p in symmetries]
+    lmi = lmi_synthesis(system, symmetries=symmetries)
+    if not lmi["feasible"]:
+        raise SynthesisError(f"LMI check of {what}: status {lmi['status']!r}")
+    g = float(lmi["gamma"])
+    return {"gamma_lmi": g, "lmi_status": lmi["status"], "lmi_margin": lmi["margin"],
+            "lmi_modes_solved": lmi["modes_solved"], "lmi_time_s": time.perf_counter() - t0,
+            "lumped": bool(symmetries), "gamma_riccati": float(gamma),
+            "gamma_lower": float(gamma_lower),
+            "bracketed": bool(gamma_lower * (1 - 1e-6) <= g <= gamma * (1 + 1e-6))}

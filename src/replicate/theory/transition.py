@@ -1,8 +1,10 @@
-"""The Markov transition matrix of eq. (37): building, checking, reading and writing.
+"""The transition matrix of a Markov chain: checking, reading and writing.
 
-One module for the matrix, used by the configuration check (before any job runs) and by
-the Markov-jump design. Every failure is a :class:`~replicate.core.errors.ConfigError` naming
-the key (``markov.transition`` unless told otherwise), the place and the rule.
+Robot-agnostic: the arm's fault chain, the block form (37) and its generalisation, is built
+in :mod:`replicate.arm.fault_transition`. One module for checking the matrix, used by the
+configuration check (before any job runs) and by the Markov-jump design. Every failure is a
+:class:`~replicate.core.errors.ConfigError` naming the key (``markov.transition`` unless told
+otherwise), the place and the rule.
 
 The file format is ``data/markov_transition.csv``: a header ``from_mode,1,2,...,N`` and one
 row ``i, p_i1, ..., p_iN`` per origin mode (modes numbered from 1). A headerless CSV of
@@ -10,9 +12,8 @@ probabilities is accepted too.
 
 Examples
 --------
->>> P = transition_from_blocks()
->>> P.shape, bool(np.allclose(P.sum(axis=1), 1.0))
-((24, 24), True)
+>>> check_transition([[0.9, 0.1], [0.2, 0.8]]).shape
+(2, 2)
 >>> check_transition([[0.5, 0.5], [0.2, 0.7]])  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
@@ -28,35 +29,9 @@ import numpy as np
 
 from replicate.core.errors import ConfigError
 
-__all__ = ["transition_from_blocks", "check_transition", "read_transition", "write_transition"]
+__all__ = ["check_transition", "read_transition", "write_transition"]
 
 KEY = "markov.transition"
-
-
-def transition_from_blocks(
-    aaa_diag: float = 0.27,
-    aaa_off: float = 0.09,
-    fault: float = 0.10,
-    apa_diag: float = 0.24,
-    apa_off: float = 0.08,
-    switch: float = 0.20,
-    n_points: int = 8,
-) -> np.ndarray:
-    """The 24x24 matrix of the block form (37) from its block values.
-
-    Defaults: the values of the authors' CERob toolbox (replication notes, section 3).
-    ``P_AAA`` has ``aaa_diag`` on its diagonal and ``aaa_off`` elsewhere, ``P_f = fault I``,
-    ``P_APAu = P_APAl`` use ``apa_diag``/``apa_off``, ``P_s = switch I`` and ``P_0 = 0``.
-    """
-    n = n_points
-    eye = np.eye(n)
-    full = np.ones((n, n))
-    p_aaa = aaa_off * (full - eye) + aaa_diag * eye
-    p_apa = apa_off * (full - eye) + apa_diag * eye
-    zero = np.zeros((n, n))
-    return np.block([[p_aaa, fault * eye, zero],
-                     [zero, p_apa, switch * eye],
-                     [zero, switch * eye, p_apa]])
 
 
 def check_transition(P, n_modes: int | None = None, key: str = KEY,

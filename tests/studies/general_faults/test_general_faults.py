@@ -8,11 +8,12 @@ import pytest
 
 from replicate.arm import faults as F
 from replicate.arm import model
-from replicate.arm.fault_partition import GENERAL_PARTITIONS
 from replicate.arm.fault_transition import fault_blocks, general_transition
+from replicate.arm.partition import GENERAL_PARTITIONS
 from replicate.config import default_markov_settings, load_config
 from replicate.controllers import markov
-from replicate.controllers import markov_general as mg
+from replicate.core.io import Gains
+from replicate.studies.general_faults import design as GD
 from replicate.studies.general_faults import names as GF
 from replicate.theory.transition import read_transition
 
@@ -22,10 +23,10 @@ AAA = slice(0, 8)
 
 @pytest.fixture(scope="module")
 def general():
-    cfg = mg.general_params(default_markov_settings(load_config()),
+    cfg = GD.general_params(default_markov_settings(load_config()),
                             load_config()["general_faults"]["markov"])
     arm = model.load_parameters()
-    return cfg, mg.build_general_model(cfg, general_transition(), arm), arm
+    return cfg, markov.build_markov_model(cfg, general_transition(), arm, F.FAULT_JOINTS), arm
 
 
 def test_transition_is_stochastic_with_each_fault_block_structure(root):
@@ -86,23 +87,26 @@ def test_mode_symmetry_is_exact_for_56_modes(general):
     from replicate.theory.mjls_lmi import check_symmetry
 
     _, mm, _ = general
-    check_symmetry(mm.system, mg.general_mode_symmetry())  # raises if not a symmetry
+    check_symmetry(mm.system, markov.mode_symmetry(len(F.GENERAL_PHASES)))  # raises if not
 
 
 def test_56_mode_synthesis_stabilizes_every_fault(general):
     """gamma_min of the 56-mode design, mean-square stability of its closed loop, and the
     modes of each fault's sets using their own joints only (zero input on the passive)."""
     cfg, mm, arm = general
-    res = mg.synthesize_general(cfg, mm.system.P, arm)
-    assert res.gains["F"].shape == (N, 3, 6)
+    res = markov.synthesize(cfg, mm.system.P, arm, faulty_joints=F.FAULT_JOINTS)
+    assert res.gains["F"].shape == (N, 3, 6) and res.phase == "general"
+    assert res.metadata["n_modes"] == N and res.metadata["phase_order"] == list(F.GENERAL_PHASES)
     assert res.metadata["rho_closed_loop"] < 1 and res.metadata["rho_L"] < 1
     assert res.metadata["gamma_lower"] < res.gamma < cfg["gamma_max"]
     for j in F.FAULT_JOINTS:
         u, _ = fault_blocks(j)
         assert not mm.system.B[u][:, :, j - 1].any()  # the faulty joint applies no torque
-    ctrl = mg.GeneralMarkovController(res.gains["F"], res.gains["K"], "AAP_l",
-                                      cfg["area_boundary_deg"])
-    assert ctrl.offset == 48
+    # the controller takes the design's phases from the stored metadata
+    ctrl = markov.controller_from_gains(Gains(res.gains, res.file_metadata()), "AAP_l")
+    assert ctrl.offset == 48 and ctrl.phases == F.GENERAL_PHASES
+    with pytest.raises(ValueError, match="phase = 'AAP_l'"):
+        markov.MarkovController(res.gains["F"], res.gains["K"], "AAP_l", 10.0)
 
 
 def test_general_vocabulary_names():
@@ -120,7 +124,7 @@ def test_joint_2_submodel_is_the_paper_model(general):
     cfg, mm, arm = general
     paper = markov.build_markov_model(markov.check_params(cfg), read_transition(
         "data/markov_transition.csv", markov.N_MODES), arm)
-    sub = mg.joint_submodel(mm.system, 2)
+    sub = GD.joint_submodel(mm.system, 2)
     for key in "ABWCDP":
         np.testing.assert_array_equal(getattr(sub, key), getattr(paper.system, key))
 
@@ -270,7 +274,7 @@ def test_joint_2_markov_run_with_the_24_mode_gains_is_the_paper_run(tmp_path, ar
     from replicate.studies.general_faults.experiments import run_fault
 
     cfg = load_config()
-    mk = markov.check_params(mg.general_params(default_markov_settings(cfg),
+    mk = markov.check_params(GD.general_params(default_markov_settings(cfg),
                                                  cfg["general_faults"]["markov"]))
     res = markov.synthesize(mk, read_transition("data/markov_transition.csv", 24), arm)
     path = str(tmp_path / "uarm2.parquet")
@@ -376,14 +380,14 @@ def test_held_equilibrium_predicts_the_offset_of_a_stuck_run(general):
     from replicate.studies.general_faults.report import held_equilibrium
 
     cfg, mm, arm = general
-    res = mg.synthesize_general(cfg, mm.system.P, arm)
-    F = res.gains["F"]
-    mats = {"A": mm.system.A, "B": mm.system.B, "F": F}
+    res = markov.synthesize(cfg, mm.system.P, arm, faulty_joints=F.FAULT_JOINTS)
+    Fg = res.gains["F"]
+    mats = {"A": mm.system.A, "B": mm.system.B, "F": Fg}
     # iterate the mode's closed loop from a state with joint 2 (held in PAA_u) off by 3 deg
     q = np.radians([15.0, 15.0, 5.0])  # Table III point 4 (q1, q2 >= 10 deg)
     k = F.general_mode("PAA_u", 4) - 1
     x = np.radians([1.0, 3.0, -1.0, 0.0, 0.0, 0.0])
-    Acl = mm.system.A[k] + mm.system.B[k] @ F[k]
+    Acl = mm.system.A[k] + mm.system.B[k] @ Fg[k]
     for _ in range(3000):
         x = Acl @ x
     row = {"t": 0.0, "phase": "PAA_u", **{f"q{j + 1}": q[j] + x[j] for j in range(3)},
@@ -403,8 +407,8 @@ def test_gamma_does_not_depend_on_the_new_phases_pd_gains(general):
     cfg, mm, arm = general
     other = {**cfg, "pd_gains": {**cfg["pd_gains"], "PAA_u": cfg["pd_gains"]["APA_u"],
                                  "PAA_l": cfg["pd_gains"]["APA_l"]}}
-    mm2 = mg.build_general_model(other, mm.system.P, arm)
+    mm2 = markov.build_markov_model(other, mm.system.P, arm, F.FAULT_JOINTS)
     u, _ = fault_blocks(1)
     assert not np.allclose(mm2.system.A[u], mm.system.A[u])  # the models do differ
-    g = [synthesize(mg.joint_submodel(m.system, 1), gamma_tol=1e-3).gamma for m in (mm, mm2)]
+    g = [synthesize(GD.joint_submodel(m.system, 1), gamma_tol=1e-3).gamma for m in (mm, mm2)]
     assert g[0] == pytest.approx(g[1], rel=1e-6)

@@ -29,10 +29,9 @@ import time
 
 import numpy as np
 
-from replicate.arm.fault_partition import GENERAL_PARTITIONS
 from replicate.arm.faults import FAULT_PHASES
 from replicate.arm.model import ArmParameters
-from replicate.arm.partition import PARTITIONS
+from replicate.arm.partition import GENERAL_PARTITIONS
 from replicate.arm.plant import plant_parameters
 from replicate.arm.trajectory import Quintic
 from replicate.core.vocabulary import AAA, BRAKE_PHASE, CONTROLLER_MODULES, CONTROLLERS
@@ -149,28 +148,20 @@ class DivergenceGuard:
 def fault_controller_factory(controller: str, gains: dict[str, str], arm: ArmParameters):
     """``phase -> controller`` from gains files: a phase's own file (``{phase: path}``), or
     for ``markovian`` one file (key ``markov``) of the 24-mode design (the paper's
-    controller) or of the 56-mode design. A game-theory design of a new phase is built on
-    its partition (:data:`~replicate.arm.fault_partition.GENERAL_PARTITIONS`)."""
-    if controller == CONTROLLERS[2]:
-        from replicate.controllers import markov_general as mg
-        from replicate.core.io import read_gains
+    controller) or of the 56-mode design (the design's phases are its ``phase_order``).
+    Each file is read as a :class:`~replicate.core.io.Gains`; every controller module
+    takes the phases of :data:`~replicate.arm.partition.GENERAL_PARTITIONS`."""
+    from replicate.core.io import load_gains
 
-        path = gains["markov"]
-        general = read_gains(path)[1].get("n_modes") is not None
-        mod = importlib.import_module(CONTROLLER_MODULES[controller])
-        return lambda ph: (mg.general_controller_from_gains(path, ph) if general
-                           else mod.controller_from_gains(path, ph, arm))
     mod = importlib.import_module(CONTROLLER_MODULES[controller])
+    if controller == CONTROLLERS[2]:
+        design = load_gains(gains["markov"])
+        return lambda ph: mod.controller_from_gains(design, ph, arm)
 
     def make(phase: str):
         if phase not in gains:
             raise ValueError(f"controller {controller!r}, phase {phase!r}: no gains file given")
-        if controller == CONTROLLERS[0] and phase not in PARTITIONS:
-            from replicate.core.io import read_gains
-
-            g, _ = read_gains(gains[phase])
-            return mod.GameTheoryController(g["T0"], g["R"], GENERAL_PARTITIONS[phase], arm)
-        return mod.controller_from_gains(gains[phase], phase, arm)
+        return mod.controller_from_gains(load_gains(gains[phase]), phase, arm)
 
     return make
 

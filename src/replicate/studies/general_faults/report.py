@@ -177,7 +177,7 @@ def phase_radii(A, B, F) -> dict:
     """Per phase of the 56-mode design: the largest spectral radius over its eight modes
     of ``A_i + B_i F_i`` on the states of ``q_c`` (the closed loop if the chain stayed in
     that mode; the held joints' states add eigenvalues 1 that no input reaches)."""
-    from replicate.arm.fault_partition import GENERAL_PARTITIONS
+    from replicate.arm.partition import GENERAL_PARTITIONS
 
     Acl = np.asarray(A) + np.asarray(B) @ np.asarray(F)
     out = {}
@@ -361,7 +361,7 @@ def held_equilibrium(mats: dict, frame, joint: int, boundary_deg: float) -> dict
     unlocked mode the held joint's error is an uncontrolled state (eigenvalue 1, A-MJ-3) and
     sets a nonzero equilibrium of the controlled errors; None if the run left the phase.
     ``boundary_deg`` is the design's area boundary (its gains metadata)."""
-    from replicate.arm.fault_partition import GENERAL_PARTITIONS
+    from replicate.arm.partition import GENERAL_PARTITIONS
     from replicate.controllers.markov import operation_point
 
     unl = FAULT_PHASES[joint][0]

@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from replicate.controllers.markov import mode_of, operation_point
+from replicate.controllers.markov import mjls_from_gains, mode_of, operation_point
 from replicate.core import io
 from replicate.core.errors import ConfigError
 from replicate.core.vocabulary import L2GAIN_ALL_PHASES, L2GAIN_MJLS
@@ -42,12 +42,11 @@ __all__ = ["measure_mjls", "markov_reasons"]
 
 
 def _system(path) -> tuple[MJLS, dict, dict]:
-    gains, meta = io.read_gains(path)
+    g = io.load_gains(path)
     for key in ("A", "B", "W", "C", "D", "P", "F", "gamma"):
-        if key not in gains:
+        if key not in g:
             raise ValueError(f"{path}: gains table lacks {key!r} (a Markov design file?)")
-    return (MJLS(A=gains["A"], B=gains["B"], W=gains["W"], C=gains["C"], D=gains["D"],
-                 P=gains["P"]), gains, meta)
+    return mjls_from_gains(g), dict(g.matrices), dict(g.metadata)
 
 
 def markov_reasons(design: Design, record: dict, undisturbed, out: dict) -> list[str]:

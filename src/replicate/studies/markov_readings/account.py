@@ -28,11 +28,10 @@ Examples
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
-__all__ = ["setup_constants", "nearest_constant", "mjls_from_gains", "lmi_check",
+__all__ = ["setup_constants", "nearest_constant", "lmi_check",
            "design_numbers", "run_numbers", "closest_readings"]
 
 
@@ -52,46 +51,34 @@ def nearest_constant(factor: float, constants: dict[str, float]) -> tuple[str, f
     return name, constants[name], round(constants[name] / factor - 1, 4)
 
 
-def mjls_from_gains(mats: dict):
-    """The design's MJLS ``A, B, W, C, D, P`` as stored in a Markov gains file."""
-    from replicate.theory.mjls import MJLS
+def lmi_check(gains, paper_gamma: float) -> dict:
+    """The checks of one reading's design that need a solver (for its ``lmi.json``);
+    ``gains`` is the reading's :class:`~replicate.core.io.Gains`.
 
-    return MJLS(A=mats["A"], B=mats["B"], W=mats["W"], C=mats["C"], D=mats["D"],
-                P=mats["P"])
-
-
-def lmi_check(mats: dict, meta: dict, paper_gamma: float) -> dict:
-    """The checks of one reading's design that need a solver (for its ``lmi.json``).
-
-    * ``gamma_lmi``: the LMI optimum (:func:`replicate.theory.mjls_lmi.lmi_synthesis`
-      with the mode symmetry of :func:`replicate.controllers.markov.mode_symmetry`);
+    * ``gamma_lmi``: the LMI optimum (:func:`replicate.theory.mjls_lmi.lmi_check` with the
+      mode symmetry of :func:`replicate.controllers.markov.mode_symmetry`);
     * ``paper_gamma_feasible``: the coupled Riccati conditions i)-iii) at the paper's gamma;
     * ``gamma_at_scaled_w``: gamma_min again with ``W`` scaled by
       ``paper_gamma / gamma_min`` (should be the paper's gamma: the proportionality).
     """
-    from replicate.controllers.markov import mode_symmetry
+    from replicate.controllers.markov import mjls_from_gains, mode_symmetry
     from replicate.theory import mjls
-    from replicate.theory.mjls_lmi import lmi_synthesis
+    from replicate.theory.mjls_lmi import lmi_check as mjls_lmi_check
 
-    sys = mjls_from_gains(mats)
-    gamma = float(np.asarray(mats["gamma"]).ravel()[0])
-    t0 = time.perf_counter()
-    lmi = lmi_synthesis(sys, symmetries=[mode_symmetry()])
-    t_lmi = time.perf_counter() - t0
-    if not lmi["feasible"]:
-        from replicate.core.errors import SynthesisError
-
-        raise SynthesisError(f"LMI check of reading {meta['reading']!r}: status "
-                             f"{lmi['status']!r}")
+    meta = gains.metadata
+    sys = mjls_from_gains(gains)
+    gamma = float(np.asarray(gains["gamma"]).ravel()[0])
+    lmi = mjls_lmi_check(sys, gamma, float(meta["gamma_lower"]), [mode_symmetry()],
+                         what=f"reading {meta['reading']!r}")
     at_paper = mjls.coupled_riccati(sys, paper_gamma)
     scale = paper_gamma / gamma
     scaled = mjls.MJLS(A=sys.A, B=sys.B, W=scale * sys.W, C=sys.C, D=sys.D, P=sys.P)
     s = meta["solver"]["extra"]
     res = mjls.synthesize(scaled, gamma_tol=s["gamma_tol"], gamma_max=max(
         s["gamma_max"], 10 * paper_gamma), riccati_tol=s["riccati_tol"], max_iter=s["max_iter"])
-    return {"reading": meta["reading"], "gamma_min": gamma, "gamma_lmi": lmi["gamma"],
-            "lmi_status": lmi["status"], "lmi_margin": lmi["margin"],
-            "lmi_time_s": t_lmi, "paper_gamma": paper_gamma,
+    return {"reading": meta["reading"], "gamma_min": gamma,
+            **{k: lmi[k] for k in ("gamma_lmi", "lmi_status", "lmi_margin", "lmi_time_s")},
+            "paper_gamma": paper_gamma,
             "paper_gamma_feasible": bool(at_paper.feasible),
             "paper_gamma_status": at_paper.status, "w_scale": scale,
             "gamma_at_scaled_w": res.gamma, "gamma_lower_at_scaled_w":

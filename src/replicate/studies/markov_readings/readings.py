@@ -30,14 +30,13 @@ from __future__ import annotations
 
 import csv
 import json
-import shlex
 from pathlib import Path
 
 from replicate.core import vocabulary as V
 
 __all__ = ["OVERRIDABLE", "NOT_SETTINGS", "reading_names", "default_reading",
            "other_readings", "resolve", "gains_file", "trajectory_file", "lmi_file",
-           "check_readings", "compared_runs", "settings_json", "name_file_args"]
+           "check_readings", "compared_runs", "settings_json"]
 
 OVERRIDABLE = ("sign", "pd_discretization", "performance_output", "padding", "pd_gains",
                "disturbance_scale", "design_parameters")
@@ -131,12 +130,3 @@ def compared_runs(claims_csv) -> dict[str, str]:
 def settings_json(markov: dict, name: str) -> str:
     """A rule's ``params``: exactly the settings of reading ``name``, as JSON."""
     return json.dumps(resolve(markov, name), sort_keys=True)
-
-
-def name_file_args(files: dict[str, str]) -> str:
-    """``NAME=FILE`` shell arguments of a command that takes one file per name.
-
-    >>> name_file_args({"paper": "a b.parquet", "toolbox": "c.parquet"})
-    "'paper=a b.parquet' toolbox=c.parquet"
-    """
-    return " ".join(shlex.quote(f"{k}={v}") for k, v in files.items())
