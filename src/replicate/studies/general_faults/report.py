@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from replicate.arm.faults import FAULT_JOINTS, FAULT_PHASES, GENERAL_PHASES
+from replicate.arm.faults import FAULT_JOINTS, FAULT_PHASES, GENERAL_PHASES, markov_mode
 from replicate.core.vocabulary import AAA as AAA_PHASE
 from replicate.core.vocabulary import OPERATION_POINTS, PHASE_GAINS
 from replicate.paper.metrics import energy, settling_time
@@ -372,7 +372,7 @@ def held_equilibrium(mats: dict, frame, joint: int, boundary_deg: float) -> dict
     qd = np.array([last[f"qd{j}"] for j in FAULT_JOINTS], dtype=float)
     dq = np.array([last[f"dq{j}"] for j in FAULT_JOINTS], dtype=float)
     point = operation_point(q, boundary_deg)  # the mode the controller used at the end
-    k = GENERAL_PHASES.index(unl) * OPERATION_POINTS + point - 1
+    k = markov_mode(unl, point) - 1  # 0-based mode of the 56-mode design
     Acl = mats["A"][k] + mats["B"][k] @ mats["F"][k]
     n = len(FAULT_JOINTS)
     c = list(GENERAL_PARTITIONS[unl].controlled)
