@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from replicate.arm import model
-from replicate.arm.fault_partition import GENERAL_PARTITIONS
+from replicate.arm.partition import GENERAL_PARTITIONS
 from replicate.arm.plant import PlantBatch
 from replicate.arm.trajectory import Quintic
 from replicate.simulation.batch_controllers import BatchLaw, batched

@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from replicate.arm.faults import FAULT_JOINTS, FAULT_PHASES, GENERAL_PHASES
+from replicate.arm.faults import FAULT_JOINTS, FAULT_PHASES, GENERAL_PHASES, markov_mode
 from replicate.core.vocabulary import AAA as AAA_PHASE
 from replicate.core.vocabulary import OPERATION_POINTS, PHASE_GAINS
 from replicate.paper.metrics import energy, settling_time
@@ -180,7 +180,7 @@ def phase_radii(A, B, F) -> dict:
     """Per phase of the 56-mode design: the largest spectral radius over its eight modes
     of ``A_i + B_i F_i`` on the states of ``q_c`` (the closed loop if the chain stayed in
     that mode; the held joints' states add eigenvalues 1 that no input reaches)."""
-    from replicate.arm.fault_partition import GENERAL_PARTITIONS
+    from replicate.arm.partition import GENERAL_PARTITIONS
 
     Acl = np.asarray(A) + np.asarray(B) @ np.asarray(F)
     out = {}
@@ -364,7 +364,7 @@ def held_equilibrium(mats: dict, frame, joint: int, boundary_deg: float) -> dict
     unlocked mode the held joint's error is an uncontrolled state (eigenvalue 1, A-MJ-3) and
     sets a nonzero equilibrium of the controlled errors; None if the run left the phase.
     ``boundary_deg`` is the design's area boundary (its gains metadata)."""
-    from replicate.arm.fault_partition import GENERAL_PARTITIONS
+    from replicate.arm.partition import GENERAL_PARTITIONS
     from replicate.controllers.markov import operation_point
 
     unl = FAULT_PHASES[joint][0]
@@ -375,7 +375,7 @@ def held_equilibrium(mats: dict, frame, joint: int, boundary_deg: float) -> dict
     qd = np.array([last[f"qd{j}"] for j in FAULT_JOINTS], dtype=float)
     dq = np.array([last[f"dq{j}"] for j in FAULT_JOINTS], dtype=float)
     point = operation_point(q, boundary_deg)  # the mode the controller used at the end
-    k = GENERAL_PHASES.index(unl) * OPERATION_POINTS + point - 1
+    k = markov_mode(unl, point) - 1  # 0-based mode of the 56-mode design
     Acl = mats["A"][k] + mats["B"][k] @ mats["F"][k]
     n = len(FAULT_JOINTS)
     c = list(GENERAL_PARTITIONS[unl].controlled)
