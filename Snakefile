@@ -28,6 +28,7 @@ rule all:
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/game_theory.smk"
 include: "workflow/rules/quasi_lpv.smk"
+include: "workflow/rules/quasi_lpv_readings.smk"
 include: "workflow/rules/markov.smk"
 include: "workflow/rules/experiments.smk"
 include: "workflow/rules/figures.smk"

@@ -148,6 +148,22 @@ game_theory:
 # (A-QLPV-13); CLARABEL, CLARABEL_DIRECT and SCS reach the same gamma, slower.
 quasi_lpv:
   solver: SCHUR_IPM
+  # Named readings of the design (issue 23; A-QLPV-16..18): units and weights of the errors
+  # in z1 = C1 x and the bound k_max, overriding every phase below. The weighted readings'
+  # bounds follow the at-rest sampled-data rule of A-QLPV-17
+  # (replicate.studies.quasi_lpv_readings.bound.bound_rule; a test recomputes them).
+  reading: literal
+  readings:
+    literal:
+      description: "as printed: C1 = I on the errors in rad and rad/s, k_max = 0.1 / Ts = 20 (A-QLPV-6)"
+    degrees:
+      description: "errors in degrees in z (v = w = 180/pi), k_max by the at-rest rule at r = 0.5 (0.1, 0.2 out of reach at rest; 0.3, 0.4 infeasible over the box)"
+      performance: {velocity_unit: deg, position_unit: deg}
+      k_max: 3382.0
+    position_degrees:
+      description: "only the position error in degrees in z (w = 180/pi), k_max by the at-rest rule (r = 0.1)"
+      performance: {position_unit: deg}
+      k_max: 828.1
   AAA:
     scheduling: [q2_err, q3_err]
     box_deg: [[-30.0, 30.0], [-30.0, 30.0]]

@@ -949,6 +949,50 @@ properties:
           scipy.sparse, without cvxpy).
         enum: [SCHUR_IPM, CLARABEL, CLARABEL_DIRECT, SCS]
         default: SCHUR_IPM
+      reading:
+        description: >
+          The reading (a name of quasi_lpv.readings) whose designs are the workflow's
+          quasi-LPV gains, results/gains/quasi_lpv/<phase>.parquet, used by every paper-figure
+          run; chosen by the rule of A-QLPV-16 (A-QLPV-18).
+        type: string
+        default: literal
+      readings:
+        description: >
+          Named readings of the quasi-LPV design (issue 23, A-QLPV-17): each a description and
+          the settings it overrides in every phase (performance, k_max; absent keys keep the
+          phase's value). A non-default reading's designs are
+          results/quasi_lpv_readings/<reading>/gains/<phase>.parquet, its runs
+          results/quasi_lpv_readings/<reading>/<experiment>.parquet; every reading has a
+          friction run and a row of results/tables/quasi_lpv_readings.csv (target
+          quasi_lpv_readings).
+        type: object
+        propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
+        minProperties: 1
+        default:
+          literal: {description: "as printed: C1 = I on the errors in rad and rad/s, k_max = 0.1 / Ts = 20 (A-QLPV-6)"}
+        additionalProperties:
+          description: One reading; unknown keys are rejected by replicate.config.check_config.
+          type: object
+          required: [description]
+          properties:
+            description: {type: string, description: What the reading assumes.}
+            k_max:
+              type: number
+              exclusiveMinimum: 0
+              description: >
+                Bound of X(rho) >= I / k_max in every phase (no default: absent, the phase's
+                k_max); the weighted readings' follow the at-rest rule of A-QLPV-17.
+            performance:
+              description: >
+                Units and weights of the errors in z1 = C1 x = [v dq~; w q~] (eq. (11)):
+                v = velocity_weight x (180/pi if velocity_unit is deg), w likewise.
+              type: object
+              additionalProperties: false
+              properties:
+                velocity_unit: {enum: [rad, deg], default: rad, description: "Unit of the velocity error in z1 (rad/s or deg/s)."}
+                position_unit: {enum: [rad, deg], default: rad, description: "Unit of the position error in z1 (rad or deg)."}
+                velocity_weight: {type: number, exclusiveMinimum: 0, default: 1.0, description: "Weight on the velocity error in z1."}
+                position_weight: {type: number, exclusiveMinimum: 0, default: 1.0, description: "Weight on the position error in z1."}
       AAA:
         $ref: "#/$defs/lpv_phase"
         description: Fully actuated design, rho = [q~2, q~3] (Section VI-A).

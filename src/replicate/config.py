@@ -204,6 +204,26 @@ def _check_quasi_lpv(cfg: dict) -> None:
         for b in p["basis"]:
             if b.startswith(("cos_rho", "sin_rho")) and int(b[-1]) > m:
                 _fail(f"{key}.basis", p["basis"], f"basis functions of rho1..rho{m} only")
+    _check_quasi_lpv_readings(cfg)
+
+
+def _check_quasi_lpv_readings(cfg: dict) -> None:
+    """``quasi_lpv.reading`` names a reading; every reading overrides known keys only and
+    gives valid designs in every phase (A-QLPV-17)."""
+    from replicate.controllers.quasi_lpv_params import parse_params
+    from replicate.studies.quasi_lpv_readings import readings as qr
+
+    qlpv = cfg["quasi_lpv"]
+    qr.check_readings(qlpv)  # ConfigError naming the key
+    for name in qr.reading_names(qlpv):
+        for ph in PHASES:
+            params = {**qr.phase_settings(qlpv, name, ph), "solver": qlpv["solver"],
+                      "seed": cfg["seed"]}
+            try:
+                parse_params(ph, params)
+            except ValueError as exc:
+                raise ConfigError(f"quasi_lpv.readings.{name}", qlpv["readings"][name],
+                                  f"valid designs in every phase: {exc}") from exc
 
 
 def _check_markov(cfg: dict, root: Path) -> None:

@@ -11,6 +11,7 @@ import sys
 from snakemake.settings.types import DeploymentMethod
 
 from replicate.studies.markov_readings import readings as MR
+from replicate.studies.quasi_lpv_readings import readings as QR
 from replicate.studies.sensitivity import registry as S
 from replicate.core import vocabulary as V
 from replicate.cli import command_function
@@ -83,9 +84,9 @@ def design_params(controller, phase=None, cfg=config):
     """The configuration slice a design depends on: its rule's params (JSON)."""
     if controller == "game_theory":
         part = cfg["game_theory"][phase]
-    elif controller == "quasi_lpv":
-        part = {**cfg["quasi_lpv"][phase], "solver": cfg["quasi_lpv"]["solver"],
-                "seed": cfg["seed"]}
+    elif controller == "quasi_lpv":  # the default reading's settings (A-QLPV-17)
+        return QR.design_json(cfg["quasi_lpv"], QR.default_reading(cfg["quasi_lpv"]), phase,
+                              cfg["seed"])
     else:  # the default reading's settings (A-MJ-12)
         return MR.settings_json(cfg["markov"], MR.default_reading(cfg["markov"]))
     return json.dumps(part, sort_keys=True)
@@ -175,7 +176,8 @@ sens_figure = S.tornado_figure  # the PDF and PNG of a headline number's tornado
 
 
 def optional_sections():
-    """Report sections of studies outside the default run (sensitivity, general faults), when
+    """Report sections of studies outside the default run (sensitivity, general faults, the
+    quasi-LPV readings), when
     their last results exist: ``(paths, digest)``. They are params, not inputs, of the
     report, so the default run never runs those studies; the digest reruns the report when
     a study's results change."""
@@ -183,7 +185,8 @@ def optional_sections():
 
     from replicate.studies.general_faults.names import GENERAL_SECTION  # issue 15 (general_faults.smk)
 
-    paths = [p for p in (SENS_SECTION, GENERAL_SECTION) if os.path.isfile(p)]
+    paths = [p for p in (SENS_SECTION, GENERAL_SECTION, QR.READINGS_SECTION)
+             if os.path.isfile(p)]
     digest = hashlib.sha256(b"".join(open(p, "rb").read() for p in paths)).hexdigest()
     return " ".join(shlex.quote(p) for p in paths), digest
 

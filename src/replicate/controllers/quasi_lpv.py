@@ -2,7 +2,8 @@
 
 The tracking-error dynamics (4) (fully actuated) and (7) (underactuated) are written as
 the quasi-LPV model (11) with ``B1 = B2 = [I; 0]``, ``C1 = I``, ``C2 = 0`` and
-``A(rho) = [[-M^-1 C, 0], [I, 0]]`` (``Mbar, Cbar`` of eq. (5)-(7) for APA phases). The
+``A(rho) = [[-M^-1 C, 0], [I, 0]]`` (``Mbar, Cbar`` of eq. (5)-(7) for APA phases); a
+quasi-LPV reading may weight the errors, ``C1 = diag(v I, w I)`` (A-QLPV-17). The
 state feedback of Theorem IV.1 is ``u = -(B2' X^-1(rho) + C2) x`` (eq. (13), whose printed
 ``B2`` lacks the transpose); :mod:`replicate.theory.lmi` solves LMI (12) on a grid with
 the X-N iteration.
@@ -120,8 +121,10 @@ def build_model(spec: DesignSpec, params: arm.ArmParameters,
         return out
 
     B = np.vstack([np.eye(na), np.zeros((na, na))])
+    v, w = spec.z_weights  # z1 = C1 x_c = [v dq~_c; w q~_c] (eq. (11); A-QLPV-17)
+    C1 = np.diag(np.r_[np.full(na, v), np.full(na, w)])
     model = lmi.LPVModel(
-        A_of=A_of, B1=B, B2=B, C1=np.eye(n), C2=np.zeros((na, n)), box=spec.box,
+        A_of=A_of, B1=B, B2=B, C1=C1, C2=np.zeros((na, n)), box=spec.box,
         rate_lower=-spec.rate, rate_upper=spec.rate,
         fbasis=lmi.Basis(spec.basis, spec.m), gbasis=lmi.Basis(spec.n_basis, spec.m),
         sched_state=state_index(part, sched),
@@ -286,6 +289,7 @@ def _metadata(d: QuasiLPVDesign, vinfo: dict, inf_info: dict | None) -> dict:
         "certified_envelope": certified_envelope(spec, d.certificate.passed),
         "sampled_data": d.sampled, "timings_s": d.timings,
         "units": "rad, rad/s; X in the state coordinates x_c = [dq~_c; q~_c]",
+        "z_weights": {"velocity": spec.z_weights[0], "position": spec.z_weights[1]},
         "params": spec.raw,
     }
 

@@ -27,7 +27,8 @@ from replicate.arm.fault_partition import GENERAL_PARTITIONS as PARTITIONS  # + 
 from replicate.theory import lmi
 from replicate.theory.lmi_program import SOLVERS
 
-__all__ = ["DesignSpec", "parse_params", "KEYS", "DEG", "OPTIONS_OF"]
+__all__ = ["DesignSpec", "parse_params", "KEYS", "OPTIONAL_KEYS", "DEG", "OPTIONS_OF",
+           "UNITS", "z_weights"]
 
 DEG = math.pi / 180.0
 _SCHED_RE = re.compile(r"^(d?)q([1-9])_err$")
@@ -38,6 +39,12 @@ KEYS = (
 )
 """Keys of a design's parameters: the ``quasi_lpv.<phase>`` config slice (defaults in
 ``config/schema.yaml``) plus ``solver`` and the project ``seed``, which the rule adds."""
+OPTIONAL_KEYS = ("performance",)
+"""Keys a design's parameters may hold beyond :data:`KEYS`: ``performance``, the units and
+weights of the error in ``z1 = C1 x`` (a quasi-LPV reading's, A-QLPV-17); absent, the
+literal ``C1 = I`` on the error in rad and rad/s."""
+UNITS = {"rad": 1.0, "deg": 180.0 / math.pi}
+"""Scale of an error in ``z1`` per unit: the code's rad (rad/s), or degrees (deg/s)."""
 OPTIONS_OF = {"CLARABEL_DIRECT": "CLARABEL"}
 """Solver routes that take another route's ``solver_options`` (the same solver)."""
 
@@ -75,6 +82,7 @@ class DesignSpec:
     solver_options: dict
     seed: int
     raw: dict = field(default_factory=dict)
+    z_weights: tuple[float, float] = (1.0, 1.0)  # (v, w): z1 = [v dq~; w q~] (A-QLPV-17)
 
     @property
     def m(self) -> int:
@@ -154,6 +162,30 @@ def _velocity(phase: str, vel: dict) -> tuple[str, np.ndarray]:
     return vel["mode"], vb * DEG
 
 
+def z_weights(phase: str, perf) -> tuple[float, float]:
+    """``(v, w)`` of ``z1 = [v dq~_c; w q~_c]`` from a ``performance`` mapping
+    (``velocity_unit``, ``position_unit``: rad or deg; ``velocity_weight``,
+    ``position_weight``: positive numbers), eq. (11)'s ``C1 = diag(v I, w I)``.
+
+    >>> [round(x, 4) for x in z_weights("AAA", {"position_unit": "deg"})]
+    [1.0, 57.2958]
+    """
+    keys = ("velocity_unit", "position_unit", "velocity_weight", "position_weight")
+    if not isinstance(perf, dict) or set(perf) - set(keys):
+        raise ValueError(f"quasi_lpv.{phase}.performance = {perf!r}: a mapping with keys "
+                         f"{list(keys)} only")
+    out = []
+    for what in ("velocity", "position"):
+        unit = perf.get(f"{what}_unit", "rad")
+        if unit not in UNITS:
+            raise ValueError(f"quasi_lpv.{phase}.performance.{what}_unit = {unit!r}: one of "
+                             f"{list(UNITS)}")
+        weight = _num(f"{phase}.performance.{what}_weight", perf.get(f"{what}_weight", 1.0),
+                      positive=True)
+        out.append(UNITS[unit] * weight)
+    return out[0], out[1]
+
+
 def parse_params(phase: str, params: dict) -> DesignSpec:
     """Check the parameters of one design (:data:`KEYS`) semantically; SI units inside.
 
@@ -167,7 +199,7 @@ def parse_params(phase: str, params: dict) -> DesignSpec:
         raise ValueError(f"phase = {phase!r}: expected one of {', '.join(PARTITIONS)}")
     if not isinstance(params, dict):
         raise ValueError(f"quasi_lpv.{phase} = {params!r}: must be a mapping")
-    unknown = sorted(set(params) - set(KEYS))
+    unknown = sorted(set(params) - set(KEYS) - set(OPTIONAL_KEYS))
     missing = [k for k in KEYS if k not in params]
     if unknown or missing:
         raise ValueError(f"quasi_lpv.{phase}: unknown keys {unknown}, missing keys {missing}; "
@@ -209,4 +241,5 @@ def parse_params(phase: str, params: dict) -> DesignSpec:
         Ts=_num(f"{phase}.Ts_s", params["Ts_s"], positive=True), solver=solver,
         solver_options=dict(params["solver_options"][OPTIONS_OF.get(solver, solver)]),
         seed=_num("seed", params["seed"], integer=True, lo=0), raw=dict(params),
+        z_weights=z_weights(phase, params.get("performance", {})),
     )
