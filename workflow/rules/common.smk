@@ -230,3 +230,38 @@ def l2gain_design_code(w):
     Markovian design) the module of its own evidence (imported by name)."""
     extra = [V.L2GAIN_MODULES[w.controller]] if w.controller in V.L2GAIN_MODULES else []
     return code("l2gain-design", V.CONTROLLER_MODULES[w.controller], *extra)
+
+
+# --- the quasi-LPV readings (workflow/rules/quasi_lpv_readings.smk) ------------------------
+QLPV = config["quasi_lpv"]
+QLPV_READINGS = QR.reading_names(QLPV)
+QLPV_OTHERS = QR.other_readings(QLPV)
+QLPV_EXPERIMENTS = [e for e, _ in V.QUASI_LPV_RUNS]
+QLPV_FRICTION = "friction"  # the item study of robustness.study.item_studies (A-QLPV-16)
+
+
+def qlpv_reading_gains(reading, experiment=None):
+    """``{phase: gains file}`` of a reading (of one experiment's phases when given)."""
+    phases = V.PHASES if experiment is None else V.EXPERIMENTS[experiment].phases
+    return {p: QR.gains_file(QLPV, reading, p) for p in phases}
+
+
+def qlpv_friction_params():
+    """The slice of the friction runs: VI-A's experiment, the plant and the item study's
+    robustness section (only Coulomb friction on)."""
+    from replicate.studies.robustness.study import study_sections
+
+    exp = QR.FRICTION_EXPERIMENT
+    return json.dumps(
+        {"experiments": {exp: config["experiments"][exp]}, "simulation": config["simulation"],
+         "plant": config["plant"], "brakes": config["brakes"],
+         "robustness": study_sections(config["robustness"])[QLPV_FRICTION]},
+        sort_keys=True)
+
+
+def qlpv_friction_gains(w):
+    """The VI-A gains of a friction run: a reading's, or the game-theory designs'."""
+    if w.reading == "game_theory":
+        return {p: V.gains_path("game_theory", p)
+                for p in V.EXPERIMENTS[QR.FRICTION_EXPERIMENT].phases}
+    return qlpv_reading_gains(w.reading, QR.FRICTION_EXPERIMENT)

@@ -5,31 +5,7 @@
 # and every reading and the game-theory designs a VI-A run on the friction-only plants of the
 # robustness study. `snakemake --cores 1 quasi_lpv_readings` builds the table and the report
 # section; the next default run appends the section (optional_sections, as the sensitivity).
-QLPV = config["quasi_lpv"]
-QLPV_READINGS = QR.reading_names(QLPV)
-QLPV_OTHERS = QR.other_readings(QLPV)
-QLPV_EXPERIMENTS = [e for e, _ in V.QUASI_LPV_RUNS]
-QLPV_FRICTION = "friction"  # the item study of robustness.study.item_studies (A-QLPV-16)
-
-
-def qlpv_reading_gains(reading, experiment=None):
-    """``{phase: gains file}`` of a reading (of one experiment's phases when given)."""
-    phases = V.PHASES if experiment is None else V.EXPERIMENTS[experiment].phases
-    return {p: QR.gains_file(QLPV, reading, p) for p in phases}
-
-
-def qlpv_friction_params():
-    """The slice of the friction runs: VI-A's experiment, the plant and the item study's
-    robustness section (only Coulomb friction on)."""
-    from replicate.studies.robustness.study import study_sections
-
-    exp = QR.FRICTION_EXPERIMENT
-    return json.dumps(
-        {"experiments": {exp: config["experiments"][exp]}, "simulation": config["simulation"],
-         "plant": config["plant"], "brakes": config["brakes"],
-         "robustness": study_sections(config["robustness"])[QLPV_FRICTION]},
-        sort_keys=True)
-
+# The helpers (QLPV_*, qlpv_*) are in common.smk.
 
 rule quasi_lpv_reading_gains:
     input:
@@ -72,13 +48,6 @@ rule quasi_lpv_reading_simulate:
         "python -m replicate simulate --experiment {wildcards.experiment} "
         "--controller quasi_lpv --gains {params.gains} --params {params.cfg:q} "
         "--arm {input.arm:q} --out {output.trajectory:q} > {log} 2>&1"
-
-
-def qlpv_friction_gains(w):
-    if w.reading == "game_theory":
-        return {p: V.gains_path("game_theory", p)
-                for p in V.EXPERIMENTS[QR.FRICTION_EXPERIMENT].phases}
-    return qlpv_reading_gains(w.reading, QR.FRICTION_EXPERIMENT)
 
 
 rule quasi_lpv_reading_friction:

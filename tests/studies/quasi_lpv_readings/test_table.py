@@ -1,0 +1,69 @@
+"""The readings table: the slowest pole at rest, the rule of A-QLPV-16, and the slowest pole
+of every reading's design pinned (A-QLPV-18)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from replicate.arm import model as arm
+from replicate.config import load_config
+from replicate.controllers import quasi_lpv as qlpv
+from replicate.studies.quasi_lpv_readings import readings as qr
+from replicate.studies.quasi_lpv_readings.table import TIE_ORDER, score_rule, slowest_pole
+from tests.conftest import ROOT
+
+CONFIG = load_config(ROOT)
+
+
+def test_slowest_pole_is_the_decay_rate_at_rho_zero():
+    A = np.zeros((2, 2, 2))
+    A[:, 1, 0] = 1.0
+    K = np.array([[[3.0, 2.0]], [[100.0, 1.0]]])  # s^2 + 3 s + 2 = (s + 1)(s + 2) at rho = 0
+    B2 = np.array([[1.0], [0.0]])
+    rho = np.array([[[0.0]], [[0.5]]])
+    assert slowest_pole(A, K, B2, rho) == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="rho = 0"):
+        slowest_pole(A, K, B2, rho + 0.1)
+
+
+def test_rule_takes_the_highest_eligible_score_then_the_literal_text():
+    rows = [{"reading": "degrees", "eligible": True, "score": 6},
+            {"reading": "position_degrees", "eligible": True, "score": 6},
+            {"reading": "literal", "eligible": True, "score": 5}]
+    assert score_rule(rows) == "position_degrees"  # tie: one departure before two
+    rows[1]["eligible"] = False  # a design that fails its certificate is out
+    assert score_rule(rows) == "degrees"
+    rows[0]["score"] = 4
+    assert score_rule(rows) == "literal"
+    assert score_rule([{**r, "eligible": False} for r in rows]) is None
+    assert set(TIE_ORDER) == set(qr.reading_names(CONFIG["quasi_lpv"]))
+
+
+SLOWEST_POLE_1_S = {  # results/tables/quasi_lpv_readings.csv of this branch (A-QLPV-18)
+    ("literal", "AAA"): 0.1134, ("literal", "APA_u"): 0.1604, ("literal", "APA_l"): 0.2279,
+    ("degrees", "AAA"): 0.9818, ("degrees", "APA_u"): 0.982, ("degrees", "APA_l"): 0.9824,
+    ("position_degrees", "AAA"): 5.091, ("position_degrees", "APA_u"): 5.418,
+    ("position_degrees", "APA_l"): 5.151,
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("reading", "phase"), list(SLOWEST_POLE_1_S))
+def test_slowest_pole_of_each_reading_is_pinned(reading, phase):
+    """The design of ``phase`` in ``reading`` (full grid, as the workflow makes it) has the
+    slowest closed-loop pole at rest of the table.
+
+    Tolerance 2 %: the design is deterministic, but what a rerun on another machine may
+    change is the centred X, which lies anywhere in the set of certificates at the backed-off
+    level gamma = (1 + backoff) gamma_opt (A-QLPV-9); that set's relative width is of the order
+    of the back-off, 1 %, and the slowest pole, ~ k_p / k_v at rest (issue 23), is a ratio of
+    two gains each moved by at most that: 2 %."""
+    q = CONFIG["quasi_lpv"]
+    params = {**qr.phase_settings(q, reading, phase), "solver": q["solver"],
+              "seed": CONFIG["seed"]}
+    d = qlpv.design(phase, params, arm.nominal_parameters(), with_infimum=False)
+    gains = qlpv.gains_entries(d)
+    got = slowest_pole(gains["A"], gains["K"], gains["B2"], gains["rho"])
+    assert d.certificate.passed
+    assert got == pytest.approx(SLOWEST_POLE_1_S[(reading, phase)], rel=0.02)
