@@ -152,7 +152,7 @@ quasi_lpv:
   # in z1 = C1 x and the bound k_max, overriding every phase below. The weighted readings'
   # bounds follow the at-rest sampled-data rule of A-QLPV-17
   # (replicate.studies.quasi_lpv_readings.bound.bound_rule; a test recomputes them).
-  reading: literal
+  reading: position_degrees          # chosen by the rule of A-QLPV-16 (A-QLPV-18)
   readings:
     literal:
       description: "as printed: C1 = I on the errors in rad and rad/s, k_max = 0.1 / Ts = 20 (A-QLPV-6)"

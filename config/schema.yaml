@@ -955,7 +955,7 @@ properties:
           quasi-LPV gains, results/gains/quasi_lpv/<phase>.parquet, used by every paper-figure
           run; chosen by the rule of A-QLPV-16 (A-QLPV-18).
         type: string
-        default: literal
+        default: position_degrees
       readings:
         description: >
           Named readings of the quasi-LPV design (issue 23, A-QLPV-17): each a description and
@@ -969,7 +969,7 @@ properties:
         propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
         minProperties: 1
         default:
-          literal: {description: "as printed: C1 = I on the errors in rad and rad/s, k_max = 0.1 / Ts = 20 (A-QLPV-6)"}
+          position_degrees: {description: "only the position error in degrees in z (w = 180/pi), k_max by the at-rest rule (r = 0.1)", performance: {position_unit: deg}, k_max: 828.1}
         additionalProperties:
           description: One reading; unknown keys are rejected by replicate.config.check_config.
           type: object

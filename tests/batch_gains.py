@@ -1,6 +1,7 @@
 """Gains files of the three controllers for the batched-simulator tests, made in seconds.
 
-Game theory: the configured design (closed form). Quasi-LPV: the configured designs on a
+Game theory: the configured design (closed form). Quasi-LPV: the configured designs (the
+default reading's settings, ``quasi_lpv.reading``, A-QLPV-18) on a
 coarse grid (L = 2, one X-N step, no certificate refinement, velocity mode ``zero``) - a
 real LMI design, not the certified one, which is enough to check that the batched law
 equals the single one (the law does not depend on how X_i were found). Markov:
@@ -21,6 +22,7 @@ from replicate.controllers import markov as mk
 from replicate.controllers import quasi_lpv as qlpv
 from replicate.core import io
 from replicate.core.vocabulary import PHASES, RUNS, gains_path, run_gains
+from replicate.studies.quasi_lpv_readings import readings as qr
 from replicate.theory.transition import read_transition
 from tests.conftest import ROOT
 
@@ -41,7 +43,8 @@ def batch_gains(tmp_path_factory) -> dict[str, str]:
     for ph in PHASES:
         out[gains_path("game_theory", ph)] = _write(
             gt.synthesize(ph, cfg["game_theory"][ph]), d / f"gt_{ph}.parquet")
-        p = copy.deepcopy({**cfg["quasi_lpv"][ph], "solver": cfg["quasi_lpv"]["solver"],
+        p = copy.deepcopy({**qr.phase_settings(cfg["quasi_lpv"], qr.default_reading(
+            cfg["quasi_lpv"]), ph), "solver": cfg["quasi_lpv"]["solver"],
                            "seed": cfg["seed"], "L": 2, "xn_iterations": 1})
         p["certificate"] = {"refine": 1, "random_points": 0}
         p["velocity"] = {**p["velocity"], "mode": "zero"}  # the fewest LMIs (A-QLPV-3)

@@ -34,8 +34,12 @@ def test_readings_override_every_phase_and_have_their_own_files():
     assert s["scheduling"] == q["APA_l"]["scheduling"]
     assert qr.gains_file(q, "degrees", "AAA") == \
         "results/quasi_lpv_readings/degrees/gains/AAA.parquet"
-    assert qr.trajectory_file(q, "literal", "underactuated") == \
+    default = qr.default_reading(q)
+    assert qr.trajectory_file(q, default, "underactuated") == \
         "results/trajectories/underactuated/quasi_lpv.parquet"
+    assert qr.gains_file(q, default, "APA_u") == "results/gains/quasi_lpv/APA_u.parquet"
+    assert qr.trajectory_file(q, "literal", "underactuated") == \
+        "results/quasi_lpv_readings/literal/underactuated.parquet"
 
 
 def test_compared_inputs_are_the_other_controllers():

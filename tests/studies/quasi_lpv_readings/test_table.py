@@ -67,3 +67,18 @@ def test_slowest_pole_of_each_reading_is_pinned(reading, phase):
     got = slowest_pole(gains["A"], gains["K"], gains["B2"], gains["rho"])
     assert d.certificate.passed
     assert got == pytest.approx(SLOWEST_POLE_1_S[(reading, phase)], rel=0.02)
+
+
+def test_section_names_the_rules_choice_and_flags_a_default_that_does_not_follow_it():
+    from replicate.studies.quasi_lpv_readings.table import markdown, section
+
+    rows = [{"reading": "literal", "description": "d1", "default": True, "score": 6,
+             "gamma_AAA": 1.25, "rule_choice": False},
+            {"reading": "position_degrees", "description": "d2", "default": False,
+             "score": 8, "gamma_AAA": float("inf"), "rule_choice": True}]
+    text = section(rows)
+    assert text.startswith("## ") and "chooses **position_degrees**" in text
+    assert "does not follow the rule" in text
+    assert "| gamma_AAA | 1.25 | ∞ |" in markdown(rows)
+    rows[0]["default"], rows[1]["default"] = False, True
+    assert "does not follow" not in section(rows)
