@@ -13,14 +13,17 @@
 choices:
   # --- quasi-LPV design (Section IV) --------------------------------------------------------
   - id: qlpv_k_max
-    assumption: A-QLPV-6
-    keys: quasi_lpv.*.k_max
-    default: 20.0
-    alternatives: [10.0, 40.0]
+    assumption: A-QLPV-17
+    keys: quasi_lpv.readings.position_degrees.k_max
+    default: 828.1
+    alternatives: [741.5, 1003.0]
     reason: >
-      The gain bound is 0.1/Ts (Ts = 5 ms), the common rule of thumb |lambda| Ts <= 0.1 for a
-      sampled-data loop to behave like its continuous design; a factor 2 either side
-      (0.05/Ts, 0.2/Ts) spans the usual statements of that rule.
+      The bound of the default reading (A-QLPV-18) is the largest whose design at rest keeps
+      |lambda| Ts <= 0.1 (Ts = 5 ms), the common rule of thumb for a sampled-data loop to behave
+      like its continuous design; the alternatives are the same rule at 0.05 and 0.2 (a factor 2
+      either side, the usual statements of that rule; replicate.studies.quasi_lpv_readings.bound
+      .bound_at). The reading overrides quasi_lpv.<phase>.k_max, which no longer moves the
+      default designs.
   - id: qlpv_design_q
     assumption: A-QLPV-2
     keys: quasi_lpv.*.design_q_deg

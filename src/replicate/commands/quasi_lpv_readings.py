@@ -28,11 +28,12 @@ def quasi_lpv_reading_friction(argv: list[str]) -> int:
     import pandas as pd
 
     from replicate.core import io
+    from replicate.core.vocabulary import PHASE_GAINS
     from replicate.studies.quasi_lpv_readings.readings import FRICTION_EXPERIMENT
     from replicate.studies.robustness.runs import run_batch
 
     ap = parser("quasi-lpv-reading-friction", quasi_lpv_reading_friction.__doc__)
-    ap.add_argument("--controller", required=True, choices=["quasi_lpv", "game_theory"])
+    ap.add_argument("--controller", required=True, choices=list(PHASE_GAINS))
     ap.add_argument("--gains", nargs="+", required=True, metavar="PHASE=FILE")
     ap.add_argument("--plants", required=True)
     ap.add_argument("--params", required=True)

@@ -47,12 +47,21 @@ SLOWEST_POLE_1_S = {  # results/tables/quasi_lpv_readings.csv of this branch (A-
     ("position_degrees", "APA_l"): 5.151,
 }
 
+GAMMA = {  # the same table: gamma of each design (A-QLPV-18)
+    ("degrees", "AAA"): 3.05192, ("degrees", "APA_u"): 1.8894, ("degrees", "APA_l"): 1.3308,
+    ("literal", "AAA"): 1.25089, ("literal", "APA_u"): 1.1809, ("literal", "APA_l"): 1.05785,
+    ("position_degrees", "AAA"): 2.51825, ("position_degrees", "APA_u"): 1.75911,
+    ("position_degrees", "APA_l"): 1.29889,
+}
+
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("reading", "phase"), list(SLOWEST_POLE_1_S))
 def test_slowest_pole_of_each_reading_is_pinned(reading, phase):
-    """The design of ``phase`` in ``reading`` (full grid, as the workflow makes it) has the
-    slowest closed-loop pole at rest of the table.
+    """The design of ``phase`` in ``reading`` (full grid, as the workflow makes it) passes its
+    certificate, reproduces its gamma (relative 1e-3: the X-N loop stops when gamma changes by
+    less than xn_rtol = 1e-4, the solver's gap tolerance is 1e-6) and has the slowest
+    closed-loop pole at rest of the table.
 
     Tolerance 2 %: the design is deterministic, but what a rerun on another machine may
     change is the centred X, which lies anywhere in the set of certificates at the backed-off
@@ -66,6 +75,7 @@ def test_slowest_pole_of_each_reading_is_pinned(reading, phase):
     gains = qlpv.gains_entries(d)
     got = slowest_pole(gains["A"], gains["K"], gains["B2"], gains["rho"])
     assert d.certificate.passed
+    assert d.result.gamma == pytest.approx(GAMMA[(reading, phase)], rel=1e-3)
     assert got == pytest.approx(SLOWEST_POLE_1_S[(reading, phase)], rel=0.02)
 
 

@@ -52,8 +52,8 @@ def test_every_variant_changes_exactly_the_keys_of_its_choice(config, registry, 
 
 
 def test_wildcard_keys_expand_to_the_three_phases(config, registry, claims):
-    v = next(x for x in S.variants(registry, config, claims) if x.choice == "qlpv_k_max")
-    assert set(v.overrides) == {f"quasi_lpv.{p}.k_max" for p in ("AAA", "APA_u", "APA_l")}
+    v = next(x for x in S.variants(registry, config, claims) if x.choice == "qlpv_design_q")
+    assert set(v.overrides) == {f"quasi_lpv.{p}.design_q_deg" for p in ("AAA", "APA_u", "APA_l")}
 
 
 def test_registry_defaults_are_the_shipped_values(config, registry, claims):

@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from replicate.core.vocabulary import PHASES
+
 __all__ = ["SECTION_VI", "TIE_ORDER", "slowest_pole", "design_numbers",
            "score_rule", "reading_rows", "write_table"]
 
@@ -43,7 +45,7 @@ SECTION_VI = ("VI-A", "VI-B", "VI-C")
 TIE_ORDER = ("literal", "position_degrees", "degrees")
 """Ties broken by the literal text (A-QLPV-16): fewest departures from C1 = I first."""
 
-_PHASES = ("AAA", "APA_u", "APA_l")
+_PHASES = PHASES
 
 
 def slowest_pole(A, K, B2, rho) -> float:
@@ -107,7 +109,8 @@ def reading_rows(params: dict, files: dict, reference) -> list[dict]:
                 if k.startswith("gains:")}
     gt_friction = _friction(files["friction"]["game_theory"])
     rows = []
-    for name in reading_names(qlpv):
+    order = {n: i for i, n in enumerate(TIE_ORDER)}
+    for name in sorted(reading_names(qlpv), key=lambda n: order.get(n, len(order))):
         row = {"reading": name, "description": qlpv["readings"][name]["description"],
                "default": name == qlpv["reading"]}
         gains = {}
