@@ -11,6 +11,7 @@ import sys
 from snakemake.settings.types import DeploymentMethod
 
 from replicate.studies.markov_readings import readings as MR
+from replicate.studies.quasi_lpv_readings import readings as QR
 from replicate.studies.sensitivity import registry as S
 from replicate.arm import faults as F
 from replicate.core import vocabulary as V
@@ -130,13 +131,15 @@ def simulation_params(experiment, cfg=config):
 
 def design_params(controller, phase=None, cfg=config):
     """The configuration slice a design depends on: its rule's params (JSON). A phase of a
-    fault in joint 1 or 3 (issue 15) has its slice in general_faults.<controller>; the
-    quasi-LPV solver and seed are shared by every phase."""
+    fault in joint 1 or 3 (issue 15) has its slice in general_faults.<controller>; every
+    quasi-LPV phase, the new ones too, takes the default reading's settings (A-QLPV-17) with
+    the shared solver and seed."""
     if controller not in V.PHASE_GAINS:  # the default reading's settings (A-MJ-12)
         return MR.settings_json(cfg["markov"], MR.default_reading(cfg["markov"]))
     part = (cfg if phase in V.PHASES else cfg["general_faults"])[controller][phase]
     if controller == "quasi_lpv":
-        part = {**part, "solver": cfg["quasi_lpv"]["solver"], "seed": cfg["seed"]}
+        qlpv = {**cfg["quasi_lpv"], phase: part}
+        return QR.design_json(qlpv, QR.default_reading(qlpv), phase, cfg["seed"])
     return json.dumps(part, sort_keys=True)
 
 
@@ -261,7 +264,8 @@ sens_figure = S.tornado_figure  # the PDF and PNG of a headline number's tornado
 
 
 def optional_sections():
-    """Report sections of studies outside the default run (sensitivity, general faults), when
+    """Report sections of studies outside the default run (sensitivity, general faults, the
+    quasi-LPV readings), when
     their last results exist: ``(paths, digest)``. They are params, not inputs, of the
     report, so the default run never runs those studies; the digest reruns the report when
     a study's results change."""
@@ -269,7 +273,8 @@ def optional_sections():
 
     from replicate.studies.general_faults.names import GENERAL_SECTION  # issue 15 (general_faults.smk)
 
-    paths = [p for p in (SENS_SECTION, GENERAL_SECTION) if os.path.isfile(p)]
+    paths = [p for p in (SENS_SECTION, GENERAL_SECTION, QR.READINGS_SECTION)
+             if os.path.isfile(p)]
     digest = hashlib.sha256(b"".join(open(p, "rb").read() for p in paths)).hexdigest()
     return " ".join(shlex.quote(p) for p in paths), digest
 
@@ -313,3 +318,38 @@ def l2gain_design_code(w):
     Markovian design) the module of its own evidence (imported by name)."""
     extra = [V.L2GAIN_MODULES[w.controller]] if w.controller in V.L2GAIN_MODULES else []
     return code("l2gain-design", V.CONTROLLER_MODULES[w.controller], *extra)
+
+
+# --- the quasi-LPV readings (workflow/rules/quasi_lpv_readings.smk) ------------------------
+QLPV = config["quasi_lpv"]
+QLPV_READINGS = QR.reading_names(QLPV)
+QLPV_OTHERS = QR.other_readings(QLPV)
+QLPV_EXPERIMENTS = [e for e, _ in V.QUASI_LPV_RUNS]
+QLPV_FRICTION = "friction"  # the item study of robustness.study.item_studies (A-QLPV-16)
+
+
+def qlpv_reading_gains(reading, experiment=None):
+    """``{phase: gains file}`` of a reading (of one experiment's phases when given)."""
+    phases = V.PHASES if experiment is None else V.EXPERIMENTS[experiment].phases
+    return {p: QR.gains_file(QLPV, reading, p) for p in phases}
+
+
+def qlpv_friction_params():
+    """The slice of the friction runs: VI-A's experiment, the plant and the item study's
+    robustness section (only Coulomb friction on)."""
+    from replicate.studies.robustness.study import study_sections
+
+    exp = QR.FRICTION_EXPERIMENT
+    return json.dumps(
+        {"experiments": {exp: config["experiments"][exp]}, "simulation": config["simulation"],
+         "plant": config["plant"], "brakes": config["brakes"],
+         "robustness": study_sections(config["robustness"])[QLPV_FRICTION]},
+        sort_keys=True)
+
+
+def qlpv_friction_gains(w):
+    """The VI-A gains of a friction run: a reading's, or the game-theory designs'."""
+    if w.reading == "game_theory":
+        return {p: V.gains_path("game_theory", p)
+                for p in V.EXPERIMENTS[QR.FRICTION_EXPERIMENT].phases}
+    return qlpv_reading_gains(w.reading, QR.FRICTION_EXPERIMENT)
