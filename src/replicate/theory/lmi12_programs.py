@@ -49,8 +49,8 @@ import numpy as np
 from replicate.theory.congruence_lmi import CongruenceProgram, Group, MatrixVariable, Term
 from replicate.theory.lmi import LPVModel, PointData, lmi12, x_of
 
-__all__ = ["FORMS", "x_program", "centre_program", "n_program", "n_lmis", "reduced_lmi12",
-           "gamma_of"]
+__all__ = ["FORMS", "x_program", "centre_program", "n_program", "x_set_program",
+           "n_set_program", "n_lmis", "reduced_lmi12", "gamma_of"]
 
 FORMS = ("reduced", "literal")
 """``reduced``: ``F'`` in ``mu = gamma^-2`` (maximised); ``literal``: LMI (12) as printed in
@@ -212,6 +212,28 @@ def n_program(model: LPVModel, pts: PointData, Xc, margin: float,
     variables = [MatrixVariable((P, n))] * len(model.gbasis)
     return CongruenceProgram(variables, 1, groups,
                              _objective(len(variables) * P * n + 1, form))
+
+
+def x_set_program(model: LPVModel, pts: PointData, Nc, x_min: float, gamma2: float,
+                  t: float, form: str = FORMS[0]) -> CongruenceProgram:
+    """The set of the selection step (A-QLPV-16): ``LMI + t I <= 0`` at ``gamma^2`` and
+    ``X(rho_k) >= x_min I``, over the ``X_i`` only (``theta`` = :func:`centre_program`'s
+    without ``t``; no objective)."""
+    prog = centre_program(model, pts, Nc, x_min, gamma2, form)
+    g = prog.groups[0]
+    lmi_set = Group(C=g.C + t * g.scalars[0], terms=g.terms)
+    return CongruenceProgram(prog.variables, 0, [lmi_set, prog.groups[1]],
+                             np.zeros(prog.nvar - 1))
+
+
+def n_set_program(model: LPVModel, pts: PointData, Xc, gamma2: float, margin: float,
+                  form: str = FORMS[0]) -> CongruenceProgram:
+    """The set of the N selection step (A-QLPV-16): ``LMI <= -margin I`` at ``gamma^2``
+    over the ``N_i`` with ``X`` fixed (``theta`` = :func:`n_program`'s without ``mu``)."""
+    prog = n_program(model, pts, Xc, margin, form)
+    g = prog.groups[0]
+    lmi_set = Group(C=g.C + _scalar_value(gamma2, form) * g.scalars[0], terms=g.terms)
+    return CongruenceProgram(prog.variables, 0, [lmi_set], np.zeros(prog.nvar - 1))
 
 
 def n_lmis(model: LPVModel, pts: PointData) -> int:

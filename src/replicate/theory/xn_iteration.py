@@ -4,7 +4,9 @@ Steps 1-3 of Section IV (:func:`xn_synthesis`) on the gridded LMIs of
 :mod:`replicate.theory.lmi`, each step a congruence LMI program of
 :mod:`replicate.theory.lmi12_programs` solved by one route of
 :class:`~replicate.theory.lmi_program.ProgramSolver` (default ``SCHUR_IPM``), plus a
-back-off/centring solve that keeps the certified X in the interior. Robot-agnostic.
+back-off/centring solve that keeps the certified X in the interior, and analytic-centre
+selections (:mod:`replicate.theory.analytic_centre`) that make the returned X and N unique
+(the same on every machine, A-QLPV-16). Robot-agnostic.
 
 Examples
 --------
@@ -27,11 +29,22 @@ import numpy as np
 
 from replicate.core.errors import SynthesisError
 from replicate.theory import lmi12_programs as programs
+from replicate.theory.analytic_centre import analytic_centre, margin_program
 from replicate.theory.lmi import LPVModel, lmi12, n_of, x_of
 from replicate.theory.lmi_program import ProgramSolver
 from replicate.theory.result import SolverInfo
 
-__all__ = ["XNResult", "xn_synthesis", "form_for"]
+__all__ = ["XNResult", "xn_synthesis", "form_for", "SELECT_FRACTION", "N_REG"]
+
+SELECT_FRACTION = 0.5
+"""The selection step (1c) centres X in the set where LMI (12) holds with the margin
+``SELECT_FRACTION * t*`` (``t*`` the largest margin of step 1b): most of the largest
+margin is kept, and the set has room for a well-conditioned centre (A-QLPV-16)."""
+N_REG = 1e-9
+"""The N selection (2b) minimises the barrier plus ``N_REG ||N||^2 / 2``: N enters LMI (12)
+through ``N(rho) X`` only, and on a coarse grid some direction of the ``N_i`` may change no
+block; the term makes the selection unique there too (smallest N in such a direction) and is
+negligible elsewhere (A-QLPV-16)."""
 
 
 @dataclass
@@ -55,11 +68,11 @@ class XNResult:
 
 
 def form_for(solver: str) -> str:
-    """The program form a route solves: the Schur complement ``F'`` for ``SCHUR_IPM`` (its
-    blocks are smaller), LMI (12) as printed for Clarabel and SCS (on the reduced AAA X-step
-    Clarabel stops "AlmostSolved"); both have the same optimum
+    """The program form a route solves: the Schur complement ``F'`` for ``SCHUR_IPM`` and
+    ``CVXOPT`` (the same method; its blocks are smaller), LMI (12) as printed for Clarabel and
+    SCS (on the reduced AAA X-step Clarabel stops "AlmostSolved"); both have the same optimum
     (:mod:`replicate.theory.lmi12_programs`)."""
-    return "reduced" if solver == "SCHUR_IPM" else "literal"
+    return "reduced" if solver in ("SCHUR_IPM", "CVXOPT", "CVXOPT_DENSE") else "literal"
 
 
 class _Iteration:
@@ -112,7 +125,7 @@ class _Iteration:
                                  "'infeasible': no finite gamma (mu = gamma^-2 = 0)")
 
     def centre_step(self, Nc, gamma_c, it):
-        """Step 1b: max t in LMI(12) + t I <= 0 at gamma_c; returns (Xc, t)."""
+        """Step 1b: max t in LMI(12) + t I <= 0 at gamma_c; returns (theta, t)."""
         m, pts = self.model, self.pts
         theta, info, prog = self._run(
             "centre", lambda: programs.centre_program(m, pts, Nc, self.x_min, gamma_c**2,
@@ -120,7 +133,49 @@ class _Iteration:
             lambda: programs.centre_program(m, pts, self.rng.standard_normal(self.shape_N),
                                             self.x_min, gamma_c**2, self.form), it)
         self.record(it, "centre", gamma_c, info, margin=float(theta[-1]))
-        return np.stack(prog.matrices(theta)), float(theta[-1])
+        return theta, float(theta[-1])
+
+    def _select(self, kind, build, generic, value, it, reg=0.0, **extra):
+        """The analytic centre of the set ``build()``, from the deepest point of the set
+        (:func:`~replicate.theory.analytic_centre.margin_program`, solved by the route)."""
+        prog = build()
+        start, sinfo, _ = self._run(f"{kind}-start", lambda: margin_program(prog),
+                                    lambda: margin_program(generic()), it)
+        self.record(it, f"{kind}-start", value, sinfo, margin=float(start[-1]))
+        if not start[-1] > 0:
+            raise SynthesisError(f"{self.label} {kind}-step (pass {it}): status 'infeasible':"
+                                 f" the set has no interior point (margin {start[-1]:.3g})")
+        tb = time.perf_counter()
+        theta, info = analytic_centre(prog, start[:-1], reg=reg,
+                                      label=f"{self.label} {kind}-step (pass {it})")
+        info.extra["assembly_s"] = 0.0
+        info.extra["build_time_s"] = time.perf_counter() - tb - info.solve_time_s
+        self.infos.append(info)
+        self.record(it, kind, value, info, decrement=info.extra["decrement"], **extra)
+        return np.stack(prog.matrices(theta))
+
+    def x_select(self, Nc, gamma_c, t_star, it):
+        """Step 1c: the analytic centre of ``{X : LMI(12) + t_s I <= 0 at gamma_c,
+        X >= x_min I}``, ``t_s = SELECT_FRACTION t*`` (unique,
+        :mod:`~replicate.theory.analytic_centre`); returns Xc."""
+        m, pts, t_s = self.model, self.pts, SELECT_FRACTION * t_star
+        return self._select(
+            "select-X",
+            lambda: programs.x_set_program(m, pts, Nc, self.x_min, gamma_c**2, t_s, self.form),
+            lambda: programs.x_set_program(m, pts, self.rng.standard_normal(self.shape_N),
+                                           self.x_min, gamma_c**2, t_s, self.form),
+            gamma_c, it, margin=t_s)
+
+    def n_select(self, Xc, gamma, it):
+        """Step 2b: the analytic centre of ``{N : LMI(12) <= -margin I at gamma}`` with X
+        fixed; returns Nc."""
+        m, pts = self.model, self.pts
+        return self._select(
+            "select-N",
+            lambda: programs.n_set_program(m, pts, Xc, gamma**2, self.margin, self.form),
+            lambda: programs.n_set_program(m, pts, _sym(self.rng.standard_normal(Xc.shape)),
+                                           gamma**2, self.margin, self.form), gamma, it,
+            reg=N_REG)
 
     def n_step(self, Xc, it):
         """Step 2: min gamma (max mu) over N with X fixed; returns (Nc, gamma)."""
@@ -179,8 +234,16 @@ def xn_synthesis(
     1b. **centring**: fix ``gamma_c = gamma_X (1 + backoff)`` and maximise ``t`` in
        ``F' + t I <= 0`` over ``X_i`` (same constraints). The X-step optimum sits on
        the boundary in directions gamma cannot relieve; without this the N-step below has
-       no interior point and the solver ends "inaccurate". The centred X is the one kept.
+       no interior point and the solver ends "inaccurate".
+    1c. **selection**: the analytic centre of ``{X_i : F' + t_s I <= 0 at gamma_c,
+       X(rho_k) >= x_min I}`` with ``t_s = SELECT_FRACTION t*`` (``t*`` the margin of
+       1b), found by Newton's method from the 1b point. The optima of 1 and 1b are unique
+       values but not unique points (X moves in a flat optimal face, following the
+       rounding of the solver); the barrier is strictly convex, so this X is unique and
+       fixed to rounding errors (A-QLPV-16). This X is the one kept.
     2. **N-step**: minimise gamma over the coefficients ``N_i`` with X fixed.
+    2b. **N selection**: the analytic centre of the ``N_i`` with ``F' <= -margin I`` at
+       ``gamma_N (1 + backoff)`` (X fixed), likewise; the ``N`` kept.
     3. Replace ``A`` by ``A + N`` (the total ``N`` is carried) and go to 1.
 
     The iteration stops ("unchanged", step 2 of Section IV) when the N-step does not lower
@@ -189,8 +252,8 @@ def xn_synthesis(
     ``xn_iterations`` passes.
 
     ``xn_iterations`` counts passes (0: steps 1-1b only, ``N = 0``). The returned pair
-    ``(X, N)`` is the centred X of the last pass with either the ``N`` it was centred for
-    (certified level ``gamma_c``) or the last N-step's ``N`` at ``gamma_N (1 + backoff)``,
+    ``(X, N)`` is the selected X of the last pass with either the ``N`` it was centred for
+    (certified level ``gamma_c``) or the last selected ``N`` at ``gamma_N (1 + backoff)``,
     whichever level is lower. Strict inequalities are imposed as ``<= -margin I`` and
     ``X >= x_min I``. ``backoff`` must be > 0. ``centre=False`` (only with
     ``xn_iterations = 0``) returns the bare X-step optimum (used for the infimum of gamma).
@@ -222,16 +285,18 @@ def xn_synthesis(
             break
         prev_gamma_x = gamma_x
         gamma_c = gamma_x * (1.0 + backoff)  # step 1b: centring
-        Xc, t = run.centre_step(Nc, gamma_c, it)
+        _, t = run.centre_step(Nc, gamma_c, it)
         if not t > 0:
             raise SynthesisError(
                 f"{label}: the centring solve found no interior point (margin "
                 f"{t:.3g}) at gamma = {gamma_c:.6g}; settings {settings}")
+        Xc = run.x_select(Nc, gamma_c, t, it)  # step 1c: the unique selection
         claim = (Xc, Nc, gamma_c)
         if xn_iterations == 0 or model.n_pairs == 0:
             break  # N(rho) needs two scheduled states; with 0 passes N = 0
         N_new, gamma_n = run.n_step(Xc, it)  # step 2
         best_gamma = min(best_gamma, gamma_n)
+        N_new = run.n_select(Xc, gamma_n * (1.0 + backoff), it)  # step 2b
         if gamma_n * (1.0 + backoff) < claim[2] and \
                 run.grid_margin(Xc, N_new, gamma_n * (1.0 + backoff)) > 0:
             claim = (Xc, N_new, gamma_n * (1.0 + backoff))
