@@ -360,6 +360,7 @@ def test_certificate_detects_a_broken_X(coarse_designs):
 
 
 # ------------------------------------------------------------------ CLI and errors
+@pytest.mark.solver
 def test_cli_writes_gains_and_fails_cleanly(tmp_path, capsys):
     out = tmp_path / "gains" / "APA_l.parquet"
     params = phase_params("APA_l", L=2, xn_iterations=1)

@@ -4,8 +4,10 @@ settling time of every run of the workflow, against ``tests/data/pinned_runs.csv
 The unit tests check each part on its own; this catches a change that moves the results
 (the sign of a disturbance, a torque law, a phase switch) while every part still looks
 right. The table is updated deliberately, with the reason in the commit, when the physics
-changes. Tolerances: relative 1e-5 (plus 1e-7 absolute) on the continuous numbers, one
-control sample on the settling time (it is a sample instant).
+changes. Tolerances: the stated reproducibility between machines
+(:mod:`replicate.core.reproducibility`, A-REL-8): ``RUNS_RTOL`` relative (plus ``RUNS_ATOL``
+absolute) on the continuous numbers, one control sample on the settling time (it is a
+sample instant) -- not the digits of one machine.
 """
 
 from __future__ import annotations
@@ -19,11 +21,12 @@ import pytest
 
 from replicate.config import load_config
 from replicate.core import io
+from replicate.core.reproducibility import RUNS_ATOL, RUNS_RTOL
 from replicate.core.vocabulary import RUNS, trajectory_path
 from replicate.paper.metrics import energy, joint_columns, settling_time
 
 PINNED = Path(__file__).resolve().parents[1] / "data" / "pinned_runs.csv"
-RTOL, ATOL = 1e-5, 1e-7
+RTOL, ATOL = RUNS_RTOL, RUNS_ATOL
 SETTLE_BAND_DEG = 1.0
 
 

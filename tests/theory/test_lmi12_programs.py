@@ -109,6 +109,7 @@ def literal_lmi12_gamma(model, pts, x_min, margin) -> float:
     return float(np.sqrt(g2.value))
 
 
+@pytest.mark.solver
 def test_reduced_programs_reach_the_optimum_of_lmi12_as_printed():
     spec, model, grid = small_model("APA_l")
     pts = model.at(grid)
@@ -119,6 +120,7 @@ def test_reduced_programs_reach_the_optimum_of_lmi12_as_printed():
     assert res.gamma_opt == pytest.approx(want, rel=1e-5)
 
 
+@pytest.mark.solver
 def test_schur_ipm_and_cvxpy_clarabel_give_the_same_design():
     """The whole X-N iteration (X-step, centring, N-step, second pass) by two routes, each
     on its own form of the programs (reduced / literal): the same X-step optima and the same
