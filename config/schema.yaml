@@ -945,9 +945,11 @@ properties:
         description: >
           LMI solver route of every phase (A-QLPV-10, A-QLPV-13): SCHUR_IPM (the project's
           interior-point method on the structured Schur complement), CLARABEL or SCS through
-          cvxpy, or CLARABEL_DIRECT (Clarabel on the conic problem assembled with
-          scipy.sparse, without cvxpy).
-        enum: [SCHUR_IPM, CLARABEL, CLARABEL_DIRECT, SCS]
+          cvxpy, CLARABEL_DIRECT (Clarabel on the conic problem assembled with
+          scipy.sparse, without cvxpy), or CVXOPT (CVXOPT's conelp, the same method as
+          SCHUR_IPM, on the equilibrated dense problem, with SCHUR_IPM's solver_options;
+          compared in docs/quasi_lpv_gamma.md).
+        enum: [SCHUR_IPM, CLARABEL, CLARABEL_DIRECT, SCS, CVXOPT, CVXOPT_DENSE]
         default: SCHUR_IPM
       AAA:
         $ref: "#/$defs/lpv_phase"

@@ -11,11 +11,18 @@ from replicate.theory import hsd_ipm
 from replicate.theory.congruence_lmi import CongruenceProgram
 from replicate.theory.lmi_program import SOLVERS, ProgramSolver
 
+pytestmark = pytest.mark.solver  # run once more under another BLAS kernel in CI (A-REL-8)
+
 SEED = 20040601
-TOL = {"tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8, "tol_feas": 1e-9, "tol_infeas": 1e-9,
+TOL = {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7, "tol_feas": 1e-8, "tol_infeas": 1e-9,
        "max_iter": 100}
-OPTIONS = {"SCHUR_IPM": TOL, "CLARABEL": {"tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8,
-                                          "tol_feas": 1e-9},
+"""Tolerances the method meets on these problems under every BLAS kernel (issue 24): one
+digit tighter (gap 1e-8, residuals 1e-9) is this problem's rounding floor, where the status
+(``optimal`` or a stall kept as ``optimal_inaccurate``) follows the order of the
+floating-point operations (OpenBLAS's default and Haswell kernels stall at iteration 17,
+Prescott and Sandybridge reach ``optimal`` at iteration 10)."""
+OPTIONS = {"SCHUR_IPM": TOL, "CVXOPT": TOL, "CVXOPT_DENSE": TOL,
+           "CLARABEL": {"tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8, "tol_feas": 1e-9},
            "CLARABEL_DIRECT": {"tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8, "tol_feas": 1e-9},
            "SCS": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 100000}}
 
@@ -142,7 +149,13 @@ def test_a_stalled_iteration_near_the_optimum_is_optimal_inaccurate():
     """An unreachable gap tolerance makes the method stall (iteration limit or a collapsed
     step); the last point, primal feasible within tol_feas and within the reduced
     tolerances, is reported ``optimal_inaccurate`` (and is the optimum); with reduced
-    tolerances that the point misses, the stall stays a failure (A-QLPV-13)."""
+    tolerances that the point misses, the stall stays a failure (A-QLPV-13).
+
+    Where and how the stall ends (the iteration, a collapsed step or a lost Cholesky
+    factor, primal residuals between 1e-10 and 1.1e-9) depends on the rounding of the BLAS
+    kernel, so the stalled run's primal tolerance (1e-8) is a decade above that spread; what
+    is checked is robust: the status, primal feasibility, the point against the exact
+    optimum."""
     arrays, c = random_lmi(np.random.default_rng(SEED))
     program = CongruenceProgram.from_dense(arrays, c)
     exact = hsd_ipm.solve(program, **TOL)
@@ -151,6 +164,7 @@ def test_a_stalled_iteration_near_the_optimum_is_optimal_inaccurate():
     assert exact.status == "optimal" and res.status == "optimal_inaccurate"
     assert res.pres <= TOL["tol_feas"]
     np.testing.assert_allclose(res.x, exact.x, rtol=1e-5, atol=1e-6)
+    assert float(c @ res.x) == pytest.approx(float(c @ exact.x), rel=1e-7, abs=1e-7)
     strict = hsd_ipm.solve(program, **stalled, reduced_tol_gap_abs=1e-300,
                            reduced_tol_gap_rel=1e-300)
     assert strict.status in ("max_iterations", "numerical_error")

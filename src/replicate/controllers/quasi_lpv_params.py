@@ -38,7 +38,7 @@ KEYS = (
 )
 """Keys of a design's parameters: the ``quasi_lpv.<phase>`` config slice (defaults in
 ``config/schema.yaml``) plus ``solver`` and the project ``seed``, which the rule adds."""
-OPTIONS_OF = {"CLARABEL_DIRECT": "CLARABEL"}
+OPTIONS_OF = {"CLARABEL_DIRECT": "CLARABEL", "CVXOPT": "SCHUR_IPM", "CVXOPT_DENSE": "SCHUR_IPM"}
 """Solver routes that take another route's ``solver_options`` (the same solver)."""
 
 

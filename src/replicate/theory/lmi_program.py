@@ -11,7 +11,12 @@ solves it with
   :class:`cvxpy.Parameter` (pattern fixed at construction), so a new solve re-uses the
   compiled problem (DPP) instead of re-canonicalising;
 * ``CLARABEL_DIRECT`` -- the same conic problem assembled for Clarabel with
-  :mod:`scipy.sparse`, without cvxpy (:func:`solve_clarabel_direct`).
+  :mod:`scipy.sparse`, without cvxpy (:func:`solve_clarabel_direct`);
+* ``CVXOPT`` -- CVXOPT's ``conelp`` (the algorithm ``SCHUR_IPM`` implements: homogeneous
+  self-dual embedding, Nesterov-Todd scaling) with a KKT solver on the same structured Schur
+  complement, equilibrated (:func:`solve_cvxopt`), with the tolerances of ``SCHUR_IPM``;
+  ``CVXOPT_DENSE`` -- ``conelp`` with its own KKT solver on the dense problem
+  (:func:`solve_cvxopt_dense`).
 
 Whatever the route, a status other than optimal raises
 :class:`~replicate.core.errors.SynthesisError` naming the status and the settings.
@@ -35,16 +40,18 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 
 from replicate.core.errors import SynthesisError
 from replicate.theory.congruence_lmi import CongruenceProgram, sym_units
 from replicate.theory.result import SolverInfo
 
-__all__ = ["AffineLMIProgram", "ProgramSolver", "solve_clarabel_direct", "sym_units",
-           "SOLVERS"]
+__all__ = ["AffineLMIProgram", "ProgramSolver", "solve_clarabel_direct", "solve_cvxopt",
+           "solve_cvxopt_dense", "sym_units", "SOLVERS"]
 
-SOLVERS = ("SCHUR_IPM", "CLARABEL", "CLARABEL_DIRECT", "SCS")
-"""The solver routes; ``CLARABEL_DIRECT`` takes the options of ``CLARABEL``."""
+SOLVERS = ("SCHUR_IPM", "CLARABEL", "CLARABEL_DIRECT", "SCS", "CVXOPT", "CVXOPT_DENSE")
+"""The solver routes; ``CLARABEL_DIRECT`` takes the options of ``CLARABEL``, ``CVXOPT`` and
+``CVXOPT_DENSE`` those of ``SCHUR_IPM`` (the same tolerances of the same method)."""
 
 
 @dataclass
@@ -218,6 +225,162 @@ def solve_clarabel_direct(arrays, c, options: dict | None = None, *, label: str 
     return np.array(sol.x, dtype=float), info
 
 
+_CVXOPT_OPTIONS = {"tol_gap_abs": "abstol", "tol_gap_rel": "reltol", "tol_feas": "feastol",
+                   "max_iter": "maxiters"}
+
+
+def _cvxopt_options(options) -> dict:
+    opts = {"show_progress": False}
+    opts.update({_CVXOPT_OPTIONS[k]: v for k, v in (options or {}).items()
+                 if k in _CVXOPT_OPTIONS})
+    return opts
+
+
+def _cvxopt_result(sol, t0, t1, t2, options, label, route):
+    status = {"optimal": "optimal", "primal infeasible": "infeasible",
+              "dual infeasible": "unbounded", "unknown": "unknown"}[sol["status"]]
+    info = SolverInfo(solver=route, status=status, iterations=int(sol["iterations"]),
+                      solve_time_s=t2 - t1, setup_time_s=t1 - t0,
+                      extra={"wall_time_s": t2 - t0, "build_time_s": t1 - t0,
+                             "gap": sol["gap"], "pres": sol["primal infeasibility"],
+                             "dres": sol["dual infeasibility"]})
+    if status != "optimal":
+        raise SynthesisError(f"{label}: solver {route} returned status {status!r} after "
+                             f"{info.iterations} iterations; settings {options}")
+    return info
+
+
+class _CvxoptStructured:
+    """``G``, ``G'`` and the KKT solver of ``conelp`` from a
+    :class:`~replicate.theory.congruence_lmi.CongruenceProgram`: ``G~ = diag(w) G D`` (block
+    weights ``w``, column scaling ``D``), the Newton system reduced to
+    ``H~ = D schur(w^2 Winv) D`` with ``Winv = rti rti'`` per block (CVXOPT's ``W['rti']``)."""
+
+    def __init__(self, program) -> None:
+        self.P = program
+        self.sizes = [(g.count, g.size) for g in program.groups]
+        self.w = [1.0 / np.maximum(1.0, np.sqrt(np.einsum("jab,jab->j", g.C, g.C)))
+                  for g in program.groups]
+        ones = [np.broadcast_to(np.eye(s), (J, s, s)) for J, s in self.sizes]
+        self.d = 1.0 / np.sqrt(np.clip(np.diag(program.schur(
+            [o * w[:, None, None] for o, w in zip(ones, self.w, strict=True)])), 1e-300, None))
+
+    def blocks(self, v):
+        """A cvxopt 's' vector as symmetric blocks per group (the lower triangle read)."""
+        v, out, k = np.asarray(v).ravel(), [], 0
+        for J, s in self.sizes:
+            B = v[k:k + J * s * s].reshape(J, s, s).transpose(0, 2, 1)  # column-major
+            L = np.tril(B)
+            out.append(L + np.swapaxes(np.tril(B, -1), 1, 2))
+            k += J * s * s
+        return out
+
+    @staticmethod
+    def vec(blocks) -> np.ndarray:
+        return np.concatenate([b.transpose(0, 2, 1).reshape(-1) for b in blocks])
+
+    def G(self, x, y, alpha=1.0, beta=0.0, trans="N"):
+        import cvxopt
+
+        if trans == "N":
+            Gx = self.P.apply(self.d * np.asarray(x).ravel())
+            out = self.vec([g * w[:, None, None] for g, w in zip(Gx, self.w, strict=True)])
+        else:
+            Z = [b * w[:, None, None] for b, w in zip(self.blocks(x), self.w, strict=True)]
+            out = self.d * self.P.adjoint(Z)
+        y[:] = cvxopt.matrix(alpha * out + beta * np.asarray(y).ravel())
+
+    def kktsolver(self, W):
+        import cvxopt
+
+        k, Winv, rti = 0, [], []
+        for (J, _), w in zip(self.sizes, self.w, strict=True):
+            R = np.array([np.array(W["rti"][k + j]) for j in range(J)])
+            rti.append(R)
+            Winv.append((R @ np.swapaxes(R, 1, 2)) * w[:, None, None])
+            k += J
+        H = self.P.schur(Winv) * self.d[:, None] * self.d[None, :]
+        try:
+            cho = sla.cho_factor(H, lower=True)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise ArithmeticError("singular Schur complement") from exc
+
+        def solve(x, y, z):
+            bz = self.blocks(z)
+            wbz = [(r @ np.swapaxes(r, 1, 2)) @ b @ (r @ np.swapaxes(r, 1, 2))
+                   for r, b in zip(rti, bz, strict=True)]
+            rhs = np.asarray(x).ravel() + self.d * self.P.adjoint(
+                [b * w[:, None, None] for b, w in zip(wbz, self.w, strict=True)])
+            ux = sla.cho_solve(cho, rhs)
+            Gx = self.P.apply(self.d * ux)
+            r2 = [g * w[:, None, None] - b
+                  for g, w, b in zip(Gx, self.w, bz, strict=True)]
+            x[:] = cvxopt.matrix(ux)
+            z[:] = cvxopt.matrix(self.vec([np.swapaxes(r, 1, 2) @ u @ r
+                                           for r, u in zip(rti, r2, strict=True)]))
+
+        return solve
+
+
+def solve_cvxopt(program, options: dict | None = None, *, label: str = ""):
+    """``program`` (a :class:`~replicate.theory.congruence_lmi.CongruenceProgram`) by CVXOPT's
+    ``conelp`` with a KKT solver on the structured Schur complement (:class:`_CvxoptStructured`,
+    the reduction ``SCHUR_IPM`` uses), equilibrated: columns of ``G`` to unit norm in the
+    Schur metric, blocks by ``1 / max(1, ||h_j||)``, ``c`` to unit norm. ``options`` are
+    ``SCHUR_IPM``'s (tol_gap_abs, tol_gap_rel, tol_feas, max_iter; others ignored). Returns
+    ``(theta, SolverInfo)``; raises :class:`SynthesisError` unless ``optimal``."""
+    import cvxopt
+
+    t0 = time.perf_counter()
+    S = _CvxoptStructured(program)
+    c = np.asarray(program.c, dtype=float) * S.d
+    c = c / max(float(np.linalg.norm(c)), 1e-300)
+    h = S.vec([-g.C * w[:, None, None] for g, w in zip(program.groups, S.w, strict=True)])
+    dims = {"l": 0, "q": [], "s": [s for J, s in S.sizes for _ in range(J)]}
+    t1 = time.perf_counter()
+    sol = cvxopt.solvers.conelp(cvxopt.matrix(c), S.G, cvxopt.matrix(h), dims,
+                                kktsolver=S.kktsolver, options=_cvxopt_options(options))
+    t2 = time.perf_counter()
+    info = _cvxopt_result(sol, t0, t1, t2, options, label, "CVXOPT")
+    return np.array(sol["x"], dtype=float).ravel() * S.d, info
+
+
+def solve_cvxopt_dense(arrays, c, options: dict | None = None, *, label: str = ""):
+    """``min c' theta`` s.t. ``F0 + sum theta_v F_v <= 0`` (arrays (J, nvar+1, s, s) per
+    group) by CVXOPT's ``conelp``: ``G theta + s = h`` with ``s`` in the PSD cones (full
+    column-major blocks), ``G = vec(F_v)``, ``h = -vec(F0)``.
+
+    The problem is equilibrated first, as CVXOPT needs (unscaled, it reports the AAA X-step
+    infeasible): each column of ``G`` to unit norm (``theta = D theta~``), each block by
+    ``1 / max(1, ||h_j||)`` (a positive multiple keeps the cone), ``c`` to unit norm.
+    ``options`` are ``SCHUR_IPM``'s (tol_gap_abs, tol_gap_rel, tol_feas, max_iter; others are
+    ignored). Returns ``(theta, SolverInfo)``; raises :class:`SynthesisError` unless CVXOPT
+    reports ``optimal``.
+    """
+    import cvxopt
+
+    t0 = time.perf_counter()
+    c = np.asarray(c, dtype=float)
+    cols, rhs, dims = [], [], []
+    for F in arrays:
+        J, nv1, s, _ = F.shape
+        w = 1.0 / np.maximum(1.0, np.sqrt(np.einsum("jab,jab->j", F[:, 0], F[:, 0])))
+        V = F.transpose(0, 3, 2, 1) * w[:, None, None, None]  # column-major vec per block
+        cols.append(V[..., 1:].reshape(-1, nv1 - 1))
+        rhs.append(-V[..., 0].reshape(-1))
+        dims += [s] * J
+    G = np.vstack(cols)
+    d = 1.0 / np.maximum(np.linalg.norm(G, axis=0), 1e-300)
+    cs = max(float(np.linalg.norm(c * d)), 1e-300)
+    t1 = time.perf_counter()
+    sol = cvxopt.solvers.conelp(cvxopt.matrix(c * d / cs), cvxopt.matrix(G * d),
+                                cvxopt.matrix(np.concatenate(rhs)),
+                                {"l": 0, "q": [], "s": dims}, options=_cvxopt_options(options))
+    t2 = time.perf_counter()
+    info = _cvxopt_result(sol, t0, t1, t2, options, label, "CVXOPT_DENSE")
+    return np.array(sol["x"], dtype=float).ravel() * d, info
+
+
 class ProgramSolver:
     """Solves the programs of an iteration by one route, compiling cvxpy programs once per
     kind (``X``, ``centre``, ``N``) and re-solving them with new coefficients.
@@ -227,7 +390,7 @@ class ProgramSolver:
     solver : str
         One of :data:`SOLVERS`.
     options : dict
-        The route's settings (``SCHUR_IPM``: the keywords of
+        The route's settings (``SCHUR_IPM`` and ``CVXOPT``: the keywords of
         :func:`replicate.theory.hsd_ipm.solve`; otherwise the solver's own options).
     """
 
@@ -249,10 +412,14 @@ class ProgramSolver:
         """
         if self.solver == "SCHUR_IPM":
             return self._schur(program, label)
+        if self.solver == "CVXOPT":
+            return solve_cvxopt(program, self.options, label=label)
         t0 = time.perf_counter()
         arrays = program.dense()
         if self.solver == "CLARABEL_DIRECT":
             theta, info = solve_clarabel_direct(arrays, program.c, self.options, label=label)
+        elif self.solver == "CVXOPT_DENSE":
+            theta, info = solve_cvxopt_dense(arrays, program.c, self.options, label=label)
         else:
             if kind not in self.programs:
                 other = (generic or (lambda: program))().dense()
