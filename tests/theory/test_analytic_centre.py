@@ -99,3 +99,14 @@ def test_the_selected_x_does_not_depend_on_where_the_solver_stopped():
     rel_x = np.abs(a.Xc - b.Xc).max() / np.abs(b.Xc).max()
     # measured: gamma 6e-8 apart, X 2e-8: X follows gamma smoothly, not the iterates
     assert rel_gamma < 1e-6 and rel_x < 1e2 * max(rel_gamma, 1e-9), (rel_gamma, rel_x)
+
+
+def test_the_norm_term_fixes_a_direction_no_block_depends_on():
+    """With ``reg > 0`` (the N selection, ``xn_iteration.N_REG``) a variable that enters no
+    block takes its smallest value, 0, from any start; the others stay at the centre."""
+    G = np.zeros((2, 3, 1, 1))  # -1 <= y0 <= 3; y1 enters no block
+    G[0, 0], G[0, 1], G[1, 0], G[1, 1] = -3.0, 1.0, -1.0, -1.0
+    prog = CongruenceProgram.from_dense([G], [0.0, 0.0])
+    for start in ([2.5, 4.0], [-0.5, -7.0]):
+        theta, _ = analytic_centre(prog, np.array(start), reg=1e-9)
+        np.testing.assert_allclose(theta, [1.0, 0.0], atol=1e-6)
