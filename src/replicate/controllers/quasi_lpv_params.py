@@ -45,7 +45,7 @@ weights of the error in ``z1 = C1 x`` (a quasi-LPV reading's, A-QLPV-17); absent
 literal ``C1 = I`` on the error in rad and rad/s."""
 UNITS = {"rad": 1.0, "deg": 180.0 / math.pi}
 """Scale of an error in ``z1`` per unit: the code's rad (rad/s), or degrees (deg/s)."""
-OPTIONS_OF = {"CLARABEL_DIRECT": "CLARABEL"}
+OPTIONS_OF = {"CLARABEL_DIRECT": "CLARABEL", "CVXOPT": "SCHUR_IPM", "CVXOPT_DENSE": "SCHUR_IPM"}
 """Solver routes that take another route's ``solver_options`` (the same solver)."""
 
 
