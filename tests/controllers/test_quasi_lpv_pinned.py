@@ -24,11 +24,12 @@ from replicate.config import load_config
 from replicate.controllers import quasi_lpv
 from replicate.core.reproducibility import GAINS_RTOL
 from replicate.core.vocabulary import PHASES
+from replicate.studies.quasi_lpv_readings import readings as QR
 from replicate.theory import lmi
 
 ROOT = Path(__file__).resolve().parents[2]
 PINNED = ROOT / "tests" / "data" / "pinned_gains.csv"
-HEADER = ("# K(rho) = B2' X(rho)^-1 + C2 of the stored quasi-LPV designs (config as committed) at\n"
+HEADER = ("# K(rho) = B2' X(rho)^-1 + C2 of the stored quasi-LPV designs (default reading) at\n"
           "# the centre and the upper corner of the rho box, and gamma; written by\n"
           "# tests/controllers/test_quasi_lpv_pinned.py --write. Tolerance: GAINS_RTOL of\n"
           "# replicate.core.reproducibility relative to the largest |K| of the phase.\n")
@@ -37,8 +38,9 @@ HEADER = ("# K(rho) = B2' X(rho)^-1 + C2 of the stored quasi-LPV designs (config
 def pinned_rows(phase: str) -> list[dict]:
     """gamma and the entries of K at two points of the box, for ``phase``."""
     cfg = load_config(ROOT)
-    params = {**cfg["quasi_lpv"][phase], "solver": cfg["quasi_lpv"]["solver"],
-              "seed": cfg["seed"]}
+    qlpv = cfg["quasi_lpv"]  # the default reading's settings, as the workflow designs them
+    params = {**QR.phase_settings(qlpv, QR.default_reading(qlpv), phase),
+              "solver": qlpv["solver"], "seed": cfg["seed"]}
     d = quasi_lpv.design(phase, params, nominal_parameters(), with_infimum=False)
     rows = [{"phase": phase, "point": "gamma", "i": 0, "j": 0, "value": d.result.gamma}]
     box = d.spec.box

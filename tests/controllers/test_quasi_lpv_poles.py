@@ -88,6 +88,7 @@ import pytest
 from replicate.arm.model import nominal_parameters
 from replicate.config import load_config
 from replicate.controllers import quasi_lpv as qlpv
+from replicate.core.io import load_gains
 from replicate.theory import lmi, xn_iteration
 from tests.conftest import ROOT
 
@@ -253,9 +254,13 @@ def test_xn_iteration_under_the_gain_bound_reaches_the_closed_form_gamma(n_joint
 
 
 # ------------------------------------------------------------------ the stored designs
-GAINS = ROOT / "results" / "gains" / "quasi_lpv"
+GAINS = ROOT / "results" / "quasi_lpv_readings" / "literal" / "gains"
+"""The literal reading's stored designs (``snakemake --cores 1 quasi_lpv_readings``; the
+workflow's default reading is another, A-QLPV-18): the issue's measurements are of these."""
 
-STORED_SLOWEST = {"AAA": 0.1133, "APA_u": 0.1604, "APA_l": 0.2279}
+STORED_SLOWEST = {"AAA": 0.1259, "APA_u": 0.1902, "APA_l": 0.2524}
+# re-pinned after the analytic-centre selection of A-QLPV-19 (before: 0.1133 / 0.1604 / 0.2279;
+# a different, now unique, X inside the same feasible set: the design change the 3 % is for)
 """Slowest closed-loop pole (rad/s, decay rate) at rest of the stored certified designs
 (``snakemake --cores 1 results/gains/quasi_lpv/<phase>.parquet``, SCHUR_IPM, config as
 committed). The other slow poles, one per controlled joint, are not pinned: AAA 0.1599 /
@@ -314,7 +319,8 @@ def test_stored_designs_slowest_pole_at_rest(phase):
     if not path.exists():
         pytest.skip(f"{path.relative_to(ROOT)} not built (snakemake --cores 1 "
                     f"{path.relative_to(ROOT)})")
-    _check_pinned(qlpv.controller_from_gains(path, phase, nominal_parameters()), phase)
+    _check_pinned(qlpv.controller_from_gains(load_gains(path), phase, nominal_parameters()),
+                  phase)
 
 
 @pytest.mark.slow
@@ -325,8 +331,9 @@ def test_the_configured_design_has_the_pinned_slow_poles(phase, tmp_path):
     from replicate.core.io import write_gains
 
     p = {**CONFIG["quasi_lpv"][phase], "solver": CONFIG["quasi_lpv"]["solver"],
-         "seed": CONFIG["seed"]}
+         "seed": CONFIG["seed"]}  # the literal reading: the base settings, no overrides
     res = qlpv.synthesize(phase, p, nominal_parameters())
     path = tmp_path / f"{phase}.parquet"
     write_gains(path, res.gains, metadata=res.file_metadata())
-    _check_pinned(qlpv.controller_from_gains(path, phase, nominal_parameters()), phase)
+    _check_pinned(qlpv.controller_from_gains(load_gains(path), phase, nominal_parameters()),
+                  phase)
