@@ -338,6 +338,15 @@ sensitivity:
   registry: docs/choices.yaml
   choices: all
 
+# Verdicts over our own choices (issue 21; snakemake --cores 2 verdicts, outside the default
+# run; A-VER-1..6): every claim on the first `plants` robustness plants under every
+# combination of the readings and lock rules below (null: every one).
+verdicts:
+  plants: 32
+  quasi_lpv_readings: null
+  lock_rules: null
+  markov_readings: null
+
 # A fault in any joint (issue 15; snakemake --cores 2 general_faults, outside the default run;
 # A-GF-1..8). The PD gains (zero) and game-theory weights (APA's) of the new phases PAA_u,
 # PAA_l, AAP_u, AAP_l take their schema defaults.

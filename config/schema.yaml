@@ -1313,6 +1313,44 @@ properties:
           - {const: all}
           - {type: array, items: {type: string}, minItems: 1}
         default: all
+  verdicts:
+    description: >
+      The verdicts study (issue 21; `snakemake --cores 2 verdicts`, not part of the default
+      run; A-VER-1..6): every claim and reproduced number judged on the first `plants`
+      plants of the robustness family under every combination of the quasi-LPV readings,
+      the lock rules and the Markov readings listed here (the full factorial).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      plants:
+        description: >
+          Plants per combination: the first plants of the robustness family (its seed,
+          robustness.study.seed), an integer >= 1 (checked by check_config).
+        type: integer
+        default: 32
+      quasi_lpv_readings:
+        description: >
+          The quasi-LPV readings of the grid (names of quasi_lpv.readings); null: every
+          reading. A non-empty list of known names (checked by check_config).
+        type: [array, "null"]
+        items: {type: string}
+        default: null
+      lock_rules:
+        description: >
+          The passive-joint lock rules of the grid (tolerance, timeout, velocity, retry),
+          each set on every experiment with a lock_rule; null: every rule. A non-empty list
+          of known rules (checked by check_config).
+        type: [array, "null"]
+        items: {type: string}
+        default: null
+      markov_readings:
+        description: >
+          The Markov readings of the grid (names of markov.readings); null: every reading.
+          A non-empty list of known names (checked by check_config).
+        type: [array, "null"]
+        items: {type: string}
+        default: null
   l2gain:
     description: >
       The L2-gain check of every design on the simulated arm and of the Markov design on its

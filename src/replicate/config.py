@@ -288,8 +288,19 @@ def check_config(cfg: dict, root: str | Path = ".") -> dict:
     _check_markov(cfg, root)
     _check_l2gain(cfg)
     _check_robustness(cfg, root)
+    _check_verdicts(cfg)
     _check_reference(cfg, root)
     return cfg
+
+
+def _check_verdicts(cfg: dict) -> None:
+    """The grid of the verdicts study (issue 21): known readings and lock rules, no empty
+    axis, plants >= 1 (replicate.studies.verdicts.grid.check_grid, A-VER-2)."""
+    if "verdicts" not in cfg:
+        return
+    from replicate.studies.verdicts.grid import check_grid
+
+    check_grid(cfg)
 
 
 def _check_robustness(cfg: dict, root: Path) -> None:

@@ -180,7 +180,7 @@ sens_figure = S.tornado_figure  # the PDF and PNG of a headline number's tornado
 
 def optional_sections():
     """Report sections of studies outside the default run (sensitivity, general faults, the
-    quasi-LPV readings), when
+    quasi-LPV readings, the verdicts), when
     their last results exist: ``(paths, digest)``. They are params, not inputs, of the
     report, so the default run never runs those studies; the digest reruns the report when
     a study's results change."""
@@ -188,7 +188,9 @@ def optional_sections():
 
     from replicate.studies.general_faults.names import GENERAL_SECTION  # issue 15 (general_faults.smk)
 
-    paths = [p for p in (SENS_SECTION, GENERAL_SECTION, QR.READINGS_SECTION)
+    from replicate.studies.verdicts.grid import SECTION as VERDICTS_SECTION  # issue 21
+
+    paths = [p for p in (SENS_SECTION, GENERAL_SECTION, QR.READINGS_SECTION, VERDICTS_SECTION)
              if os.path.isfile(p)]
     digest = hashlib.sha256(b"".join(open(p, "rb").read() for p in paths)).hexdigest()
     return " ".join(shlex.quote(p) for p in paths), digest

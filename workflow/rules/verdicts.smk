@@ -1,0 +1,192 @@
+# Verdicts over our own choices (issue 21; replicate.studies.verdicts, A-VER-1..6):
+# `snakemake --cores 2 verdicts`, outside the default run. Every claim and reproduced number
+# is judged on the first verdicts.plants plants of the robustness family under every
+# combination of the quasi-LPV readings, the lock rules and the Markov readings (the full
+# factorial). Each distinct run set (one run under the axes it depends on: game theory the
+# lock rule, quasi-LPV the reading and the lock rule, the Markovian run its reading) is one
+# Monte Carlo job (verdicts_runs) on the readings' own designs (built once per reading by
+# quasi_lpv_readings.smk and markov.smk); verdicts_evaluate assembles the cells of one
+# quasi-LPV reading from them; verdicts_summary and verdicts_plot write the table, the robust
+# verdicts, the report section (appended by the next default run: optional_sections) and
+# the heat map.
+from replicate.studies.verdicts import grid as VG
+from replicate.commands.verdicts import cell_gains, run_set_gains
+
+VER = config["verdicts"]
+VER_RUN_SETS = {rs.name: rs for rs in VG.run_sets(config)}
+VER_QLPV = VG.axis_values(config, "reading_quasi_lpv")
+VER_GRID = json.dumps(
+    {"verdicts": VER,
+     "quasi_lpv": {k: config["quasi_lpv"][k] for k in ("reading", "readings")},
+     "markov": {k: config["markov"][k] for k in ("reading", "readings")},
+     "experiments": config["experiments"],
+     "compare": {k: config["compare"][k] for k in ("claim_params", "energy_method")}},
+    sort_keys=True)
+
+
+def ver_run_set_params(w):
+    """The slice a run set depends on: its run's experiment, the plant family's I/O and the
+    run set's axes."""
+    rs = VER_RUN_SETS[w.runset]
+    rob = {k: v for k, v in config["robustness"].items() if k not in ("study", "summary")}
+    return json.dumps(
+        {"run_set": {k: getattr(rs, k) for k in ("experiment", "controller",
+                                                 *VG.AXES)},
+         "experiments": {rs.experiment: config["experiments"][rs.experiment]},
+         "simulation": config["simulation"], "brakes": config["brakes"],
+         "plant": config["plant"], "robustness": rob},
+        sort_keys=True)
+
+
+def ver_run_set_gains(w):
+    return run_set_gains(config, VER_RUN_SETS[w.runset])
+
+
+def ver_reading_runs(reading):
+    """The run sets of the cells with quasi-LPV reading ``reading``."""
+    names = {rs.name for c in VG.combinations(config) if c.reading_quasi_lpv == reading
+             for rs in VG.cell_run_sets(config, c).values()}
+    return [n for n in VER_RUN_SETS if n in names]
+
+
+def ver_reading_gains(reading):
+    files = {f for c in VG.combinations(config) if c.reading_quasi_lpv == reading
+             for f in cell_gains(config, c).values()}
+    return sorted(files)
+
+
+rule verdicts:
+    input:
+        table=VG.TABLE,
+        summary=list(VG.SUMMARY),
+        section=VG.SECTION,
+        figure=list(VG.FIGURE),
+    default_target: False
+
+
+rule verdicts_plants:
+    input:
+        arm=ARM,
+        code=code("verdicts-plants"),
+    output:
+        plants=VG.plants_path(),
+    params:
+        cfg=json.dumps({"robustness": config["robustness"],
+                        "verdicts": {"plants": VER["plants"]}}, sort_keys=True),
+    log:
+        "logs/verdicts/plants.log",
+    conda:
+        "../envs/replicate.yaml"
+    shell:
+        "python -m replicate verdicts-plants --params {params.cfg:q} --arm {input.arm:q} "
+        "--out {output.plants:q} > {log:q} 2>&1"
+
+
+rule verdicts_runs:
+    input:
+        unpack(ver_run_set_gains),
+        plants=VG.plants_path(),
+        arm=ARM,
+        code=code("verdicts-runs", *V.CONTROLLER_MODULES.values()),
+    output:
+        metrics=VG.runset_path("{runset}", "metrics"),
+        trajectories=VG.runset_path("{runset}", "trajectories"),
+    params:
+        cfg=ver_run_set_params,
+        gains=lambda w: " ".join(shlex.quote(f"{k}={v}")
+                                 for k, v in ver_run_set_gains(w).items()),
+    log:
+        "logs/verdicts/runs/{runset}.log",
+    wildcard_constraints:
+        runset="|".join(re.escape(n) for n in VER_RUN_SETS),
+    conda:
+        "../envs/replicate.yaml"
+    shell:
+        "python -m replicate verdicts-runs --params {params.cfg:q} --gains {params.gains} "
+        "--plants {input.plants:q} --arm {input.arm:q} --metrics {output.metrics:q} "
+        "--trajectories {output.trajectories:q} > {log:q} 2>&1"
+
+
+rule verdicts_evaluate:
+    input:
+        metrics=lambda w: [VG.runset_path(n, "metrics") for n in ver_reading_runs(w.reading)],
+        trajectories=lambda w: [VG.runset_path(n, "trajectories")
+                                for n in ver_reading_runs(w.reading)],
+        gains=lambda w: ver_reading_gains(w.reading),
+        reference=reference("claims.csv"),
+        code=code("verdicts-evaluate"),
+    output:
+        claims=f"{VG.VERDICTS_DIR}/cells/{{reading}}.claims.parquet",
+        numbers=f"{VG.VERDICTS_DIR}/cells/{{reading}}.numbers.parquet",
+    params:
+        cfg=VER_GRID,
+        runs=lambda w: " ".join(shlex.quote(f"{n}={VG.runset_path(n, 'metrics')},"
+                                            f"{VG.runset_path(n, 'trajectories')}")
+                                for n in ver_reading_runs(w.reading)),
+    log:
+        "logs/verdicts/evaluate/{reading}.log",
+    wildcard_constraints:
+        reading=V.wildcard(VER_QLPV),
+    conda:
+        "../envs/replicate.yaml"
+    shell:
+        "python -m replicate verdicts-evaluate --params {params.cfg:q} "
+        "--reading {wildcards.reading} --runs {params.runs} --gains {input.gains:q} "
+        "--reference {input.reference:q} --claims {output.claims:q} "
+        "--numbers {output.numbers:q} > {log:q} 2>&1"
+
+
+rule verdicts_summary:
+    input:
+        claims=expand(f"{VG.VERDICTS_DIR}/cells/{{reading}}.claims.parquet", reading=VER_QLPV),
+        numbers=expand(f"{VG.VERDICTS_DIR}/cells/{{reading}}.numbers.parquet",
+                       reading=VER_QLPV),
+        reference=reference("claims.csv", "table4_energy.csv", "disturbance_ratio.csv"),
+        code=code("verdicts-summary"),
+    output:
+        table=VG.TABLE,
+        plant_claims=VG.PLANT_CLAIMS,
+        plant_numbers=VG.PLANT_NUMBERS,
+        csv=VG.SUMMARY[0],
+        md=VG.SUMMARY[1],
+        section=VG.SECTION,
+    params:
+        cfg=json.dumps({**json.loads(VER_GRID),
+                        "robustness": {"summary": config["robustness"]["summary"]}},
+                       sort_keys=True),
+        # read when present (the sensitivity study is its own target), never made here
+        sensitivity=lambda w: (f"--sensitivity {shlex.quote(SENS_TABLE)}"
+                               if os.path.isfile(SENS_TABLE) else ""),
+        figure=VG.FIGURE[1],  # linked from the section, drawn by verdicts_plot
+    log:
+        "logs/verdicts/summary.log",
+    conda:
+        "../envs/replicate.yaml"
+    shell:
+        "python -m replicate verdicts-summary --params {params.cfg:q} "
+        "--claims-in {input.claims:q} --numbers-in {input.numbers:q} "
+        "--reference {input.reference:q} {params.sensitivity} --figure ../{params.figure} "
+        "--table {output.table:q} --plant-claims {output.plant_claims:q} "
+        "--plant-numbers {output.plant_numbers:q} --csv {output.csv:q} --md {output.md:q} "
+        "--section {output.section:q} > {log:q} 2>&1"
+
+
+rule verdicts_plot:
+    input:
+        table=VG.TABLE,
+        summary=VG.SUMMARY[0],
+        code=code("verdicts-plot"),
+    output:
+        pdf=VG.FIGURE[0],
+        png=report(VG.FIGURE[1], caption="../report/verdicts.rst",
+                   category="Verdicts over our own choices"),
+    params:
+        style=lambda w: json.dumps(config["figures"]["style"], sort_keys=True),
+    log:
+        "logs/verdicts/plot.log",
+    conda:
+        "../envs/replicate.yaml"
+    shell:
+        "python -m replicate verdicts-plot --table {input.table:q} "
+        "--summary {input.summary:q} --style {params.style:q} --pdf {output.pdf:q} "
+        "--png {output.png:q} > {log:q} 2>&1"
