@@ -56,6 +56,15 @@ set-resources:
   robustness_gather: {runtime: 30, mem_mb: 16000}
   robustness_plot: {runtime: 20, mem_mb: 8000}
   robustness_report: {runtime: 20, mem_mb: 8000}
+  # the verdicts study (workflow/rules/verdicts.smk, outside the default run): one job per run
+  # set on every plant of verdicts.plants; a run set holds every plant's full trajectory in
+  # memory (about 0.3 MB per plant and run at Ts = 5 ms): 32 plants take seconds, 1e4 plants
+  # about 20 min and 3 GB (A-VER-3)
+  verdicts_plants: {runtime: 5, mem_mb: 2000}
+  verdicts_runs: {runtime: 60, mem_mb: 6000}
+  verdicts_evaluate: {runtime: 240, mem_mb: 60000}
+  verdicts_summary: {runtime: 30, mem_mb: 16000}
+  verdicts_plot: {runtime: 10, mem_mb: 4000}
   # the general-fault study (workflow/rules/general_faults.smk, outside the default run)
   markov_general_gains: {runtime: 30, mem_mb: 4000}
   markov_general_check: {runtime: 60, mem_mb: 8000}

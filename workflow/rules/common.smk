@@ -13,8 +13,10 @@ from snakemake.settings.types import DeploymentMethod
 from replicate.studies.markov_readings import readings as MR
 from replicate.studies.quasi_lpv_readings import readings as QR
 from replicate.studies.sensitivity import registry as S
+from replicate.studies.verdicts import grid as VG
 from replicate.core import vocabulary as V
 from replicate.cli import command_function
+from replicate.commands.verdicts import cell_gains, run_set_gains
 from replicate.config import check_config, validate_config
 from replicate.paper.reference import REFERENCE_FILES
 from replicate.sources import command_sources
@@ -270,3 +272,48 @@ def qlpv_friction_gains(w):
         return {p: V.gains_path("game_theory", p)
                 for p in V.EXPERIMENTS[QR.FRICTION_EXPERIMENT].phases}
     return qlpv_reading_gains(w.reading, QR.FRICTION_EXPERIMENT)
+
+
+# --- the verdicts study (workflow/rules/verdicts.smk) ---------------------------------------
+
+VER = config["verdicts"]
+VER_RUN_SETS = {rs.name: rs for rs in VG.run_sets(config)}
+VER_QLPV = VG.axis_values(config, "reading_quasi_lpv")
+VER_GRID = json.dumps(
+    {"verdicts": VER,
+     "quasi_lpv": {k: config["quasi_lpv"][k] for k in ("reading", "readings")},
+     "markov": {k: config["markov"][k] for k in ("reading", "readings")},
+     "experiments": config["experiments"],
+     "compare": {k: config["compare"][k] for k in ("claim_params", "energy_method")}},
+    sort_keys=True)
+
+
+def ver_run_set_params(w):
+    """The slice a run set depends on: its run's experiment, the plant family's I/O and the
+    run set's axes."""
+    rs = VER_RUN_SETS[w.runset]
+    rob = {k: v for k, v in config["robustness"].items() if k not in ("study", "summary")}
+    return json.dumps(
+        {"run_set": {k: getattr(rs, k) for k in ("experiment", "controller",
+                                                 *VG.AXES)},
+         "experiments": {rs.experiment: config["experiments"][rs.experiment]},
+         "simulation": config["simulation"], "brakes": config["brakes"],
+         "plant": config["plant"], "robustness": rob},
+        sort_keys=True)
+
+
+def ver_run_set_gains(w):
+    return run_set_gains(config, VER_RUN_SETS[w.runset])
+
+
+def ver_reading_runs(reading):
+    """The run sets of the cells with quasi-LPV reading ``reading``."""
+    names = {rs.name for c in VG.combinations(config) if c.reading_quasi_lpv == reading
+             for rs in VG.cell_run_sets(config, c).values()}
+    return [n for n in VER_RUN_SETS if n in names]
+
+
+def ver_reading_gains(reading):
+    files = {f for c in VG.combinations(config) if c.reading_quasi_lpv == reading
+             for f in cell_gains(config, c).values()}
+    return sorted(files)

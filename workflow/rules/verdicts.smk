@@ -9,50 +9,7 @@
 # quasi-LPV reading from them; verdicts_summary and verdicts_plot write the table, the robust
 # verdicts, the report section (appended by the next default run: optional_sections) and
 # the heat map.
-from replicate.studies.verdicts import grid as VG
-from replicate.commands.verdicts import cell_gains, run_set_gains
-
-VER = config["verdicts"]
-VER_RUN_SETS = {rs.name: rs for rs in VG.run_sets(config)}
-VER_QLPV = VG.axis_values(config, "reading_quasi_lpv")
-VER_GRID = json.dumps(
-    {"verdicts": VER,
-     "quasi_lpv": {k: config["quasi_lpv"][k] for k in ("reading", "readings")},
-     "markov": {k: config["markov"][k] for k in ("reading", "readings")},
-     "experiments": config["experiments"],
-     "compare": {k: config["compare"][k] for k in ("claim_params", "energy_method")}},
-    sort_keys=True)
-
-
-def ver_run_set_params(w):
-    """The slice a run set depends on: its run's experiment, the plant family's I/O and the
-    run set's axes."""
-    rs = VER_RUN_SETS[w.runset]
-    rob = {k: v for k, v in config["robustness"].items() if k not in ("study", "summary")}
-    return json.dumps(
-        {"run_set": {k: getattr(rs, k) for k in ("experiment", "controller",
-                                                 *VG.AXES)},
-         "experiments": {rs.experiment: config["experiments"][rs.experiment]},
-         "simulation": config["simulation"], "brakes": config["brakes"],
-         "plant": config["plant"], "robustness": rob},
-        sort_keys=True)
-
-
-def ver_run_set_gains(w):
-    return run_set_gains(config, VER_RUN_SETS[w.runset])
-
-
-def ver_reading_runs(reading):
-    """The run sets of the cells with quasi-LPV reading ``reading``."""
-    names = {rs.name for c in VG.combinations(config) if c.reading_quasi_lpv == reading
-             for rs in VG.cell_run_sets(config, c).values()}
-    return [n for n in VER_RUN_SETS if n in names]
-
-
-def ver_reading_gains(reading):
-    files = {f for c in VG.combinations(config) if c.reading_quasi_lpv == reading
-             for f in cell_gains(config, c).values()}
-    return sorted(files)
+# The helpers (VER_*, ver_*) are in common.smk.
 
 
 rule verdicts:

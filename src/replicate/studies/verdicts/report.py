@@ -74,12 +74,12 @@ def summary_markdown(claim_verdicts, number_verdicts, quotes: dict[str, str]) ->
         L.append(f"| {r.claim} | {r.evaluated} of {r.combinations} | {r.holding} | "
                  f"{r.failing} | {r.mixed} | {r.robust_verdict} | "
                  f"{quotes.get(r.claim, '')[:70]} |")
-    L += ["", "| number | run | paper | completed | median | 5-95 % range | min - max | "
+    L += ["", "| number | run | paper | finite values | median | 5-95 % range | min - max | "
           "moved most by | paper inside |", "|---|---|---|---|---|---|---|---|---|"]
     for r in number_verdicts.itertuples():
         L.append(f"| {r.id} | {r.run} | {_f(r.paper)} | {r.completed} of {r.n} | "
                  f"{_f(r.median)} | {_f(r.low)} - {_f(r.high)} | {_f(r.min)} - {_f(r.max)} | "
-                 f"{r.moved_most_by or '-'} | {'yes' if r.paper_inside else 'no'} |")
+                 f"{r.moved_most_by or 'no axis'} | {'yes' if r.paper_inside else 'no'} |")
     return "\n".join(L) + "\n"
 
 
@@ -102,6 +102,25 @@ def _answer(cv, heads: list[str]) -> list[str]:
     return L
 
 
+def _by_axis(table, heads: list[str]) -> list[str]:
+    """The headline claims' holds / completed pooled over each value of each axis."""
+    from replicate.studies.verdicts.grid import AXES
+
+    L = ["Holds / completed plants of the headline claims, pooled over the cells with each "
+         "value of each axis (a cell repeats a run set where the axis does not reach it):", "",
+         "| claim | axis | " + " | ".join(["value: holds / completed (fraction)"]) + " |",
+         "|---|---|---|"]
+    for c in heads:
+        t = table[table["claim"] == c]
+        for a in AXES:
+            g = t.groupby(a, sort=False)[["holds", "completed"]].sum()
+            cells = [f"{v}: {int(r.holds)} / {int(r.completed)}"
+                     + (f" ({r.holds / r.completed:.2f})" if r.completed else "")
+                     for v, r in g.iterrows()]
+            L.append(f"| {c} | {a} | {'; '.join(cells)} |")
+    return L
+
+
 def section(table, claim_verdicts, number_verdicts, claims, *, plants: int,
             axes: dict[str, list[str]], flips: list[str] | None, figure: str | None) -> str:
     """The report section (Markdown, starting with its ``## Title`` line)."""
@@ -117,12 +136,13 @@ def section(table, claim_verdicts, number_verdicts, claims, *, plants: int,
          f"Every claim is judged on {plants} plants of the robustness family under each of "
          f"{combos} combinations of our unstated choices: {grid}; the full factorial "
          "(A-VER-2). Each distinct run (game theory: lock rule; quasi-LPV: reading and lock "
-         "rule; Markovian: Markov reading) is simulated once and the cells are assembled from "
+         "rule; Markovian: Markov reading and lock rule) is simulated once and the cells are "
+         "assembled from "
          f"them (A-VER-3). Flip choices: {flip_text}; they are not yet an axis of the grid "
          "(A-VER-2). A claim is evaluated on a plant only when every input run completed "
          "(A-LOCK-8); fractions are over completed plants with their Wilson interval. The "
          "robust verdict follows the rule of A-VER-4.", ""]
-    L += _answer(claim_verdicts, heads) + [""]
+    L += _answer(claim_verdicts, heads) + [""] + _by_axis(table, heads) + [""]
     L += ["### Robust verdict of every claim and range of every number", "",
           summary_markdown(claim_verdicts, number_verdicts, quotes)]
     if figure:

@@ -132,9 +132,11 @@ def claim_verdicts(table, confidence: float = 0.95):
 
 def number_verdicts(plant_numbers, combos, paper: dict[str, float], pct=(5.0, 95.0)):
     """One row per reproduced number (id, run): its range over the grid and the plants
-    (the ``pct`` percentiles of every completed plant of every combination, and min, max),
-    the axis that moves it most (the largest spread of the per-value medians), and whether
-    the paper's value lies inside the range."""
+    (the ``pct`` percentiles of every completed plant of every combination, and the finite
+    min, max), the axis that moves it most (the largest spread of the per-value medians of
+    the finite values; empty when no axis changes it), and whether the paper's value lies
+    inside the range."""
+    import numpy as np
     import pandas as pd
 
     axes = pd.DataFrame([{"combination": c.name, **{a: getattr(c, a) for a in AXES}}
@@ -143,7 +145,7 @@ def number_verdicts(plant_numbers, combos, paper: dict[str, float], pct=(5.0, 95
     rows = []
     for (rid, run), g in df.groupby(["id", "run"], sort=False):
         s = percentile_range(g["value"], pct)
-        fin = g[g["value"].notna()]
+        fin = g[np.isfinite(g["value"].to_numpy(dtype=float))]
         spread = {}
         for a in AXES:
             med = fin.groupby(a)["value"].median()
