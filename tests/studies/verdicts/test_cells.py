@@ -37,8 +37,10 @@ CFG = merge(short_config(), {
     "experiments": {"fully_actuated": {"t_end_s": 2.5}},
     # the short runs end before they settle: a wide band lets most complete (A-LOCK-5)
     "robustness": {"settling_band_deg": 60.0, "study": {"item_studies": {}}},
-    "verdicts": {"plants": N, "quasi_lpv_readings": ["literal"],
-                 "lock_rules": ["tolerance", "timeout"], "markov_readings": ["paper"]}})
+    # the default readings: their designs are the vocabulary's files (tests.batch_gains)
+    "verdicts": {"plants": N, "quasi_lpv_readings": [short_config()["quasi_lpv"]["reading"]],
+                 "lock_rules": ["tolerance", "timeout"],
+                 "markov_readings": [short_config()["markov"]["reading"]]}})
 CFG["robustness"]["study"]["item_studies"] = {}
 CLAIMS = load_claims(REFERENCE_DIR)
 COMPARE = {k: CFG["compare"][k] for k in ("claim_params", "energy_method")}
