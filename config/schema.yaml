@@ -1334,7 +1334,7 @@ properties:
           The quasi-LPV readings of the grid (names of quasi_lpv.readings); null: every
           reading. A non-empty list of known names (checked by check_config).
         type: [array, "null"]
-        items: {type: string}
+        items: {type: string, description: "A reading of quasi_lpv.readings."}
         default: null
       lock_rules:
         description: >
@@ -1342,14 +1342,14 @@ properties:
           each set on every experiment with a lock_rule; null: every rule. A non-empty list
           of known rules (checked by check_config).
         type: [array, "null"]
-        items: {type: string}
+        items: {type: string, description: "A lock rule of experiments.*.lock_rule."}
         default: null
       markov_readings:
         description: >
           The Markov readings of the grid (names of markov.readings); null: every reading.
           A non-empty list of known names (checked by check_config).
         type: [array, "null"]
-        items: {type: string}
+        items: {type: string, description: "A reading of markov.readings."}
         default: null
   l2gain:
     description: >
