@@ -343,6 +343,7 @@ sensitivity:
 # combination of the readings and lock rules below (null: every one).
 verdicts:
   plants: 32
+  shard_size: 32                        # plants per evaluation job (A-VER-3)
   quasi_lpv_readings: null
   lock_rules: null
   markov_readings: null

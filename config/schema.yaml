@@ -1329,6 +1329,13 @@ properties:
           robustness.study.seed), an integer >= 1 (checked by check_config).
         type: integer
         default: 32
+      shard_size:
+        description: >
+          Plants per evaluation job (verdicts_evaluate: one job per quasi-LPV reading and
+          shard, each reading only its plants' rows of the run sets), an integer >= 1
+          (checked by check_config).
+        type: integer
+        default: 32
       quasi_lpv_readings:
         description: >
           The quasi-LPV readings of the grid (names of quasi_lpv.readings); null: every

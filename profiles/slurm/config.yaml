@@ -60,12 +60,12 @@ set-resources:
   # set (72) on every plant of verdicts.plants; a run set holds every plant's full trajectory
   # in memory (about 0.3 MB per plant at Ts = 5 ms). Measured at 32 plants (A-VER-3): a run
   # set 2-13 s, an evaluate job (20 cells) 20-29 s. At 1e4 plants a run set takes about
-  # 15 min and 3 GB (the figures below); verdicts_evaluate reads every run set of its reading
-  # whole (about 140 GB at 1e4 plants), so a study of that size needs it sharded by plant
-  # first (not done yet).
+  # 15 min and 3 GB (the figures below); a verdicts_evaluate job reads only its shard's rows
+  # (verdicts.shard_size plants) of the 46 run sets of its reading: about 14 MB per plant, so
+  # set shard_size 250 (about 3.5 GB, 20 cells x 250 plants, about 3 min) for 1e4 plants.
   verdicts_plants: {runtime: 5, mem_mb: 2000}
   verdicts_runs: {runtime: 60, mem_mb: 6000}
-  verdicts_evaluate: {runtime: 30, mem_mb: 4000}
+  verdicts_evaluate: {runtime: 30, mem_mb: 6000}
   verdicts_summary: {runtime: 30, mem_mb: 16000}
   verdicts_plot: {runtime: 10, mem_mb: 4000}
   # the general-fault study (workflow/rules/general_faults.smk, outside the default run)

@@ -3,12 +3,12 @@
 # is judged on the first verdicts.plants plants of the robustness family under every
 # combination of the quasi-LPV readings, the lock rules and the Markov readings (the full
 # factorial). Each distinct run set (one run under the axes it depends on: game theory the
-# lock rule, quasi-LPV the reading and the lock rule, the Markovian run its reading) is one
-# Monte Carlo job (verdicts_runs) on the readings' own designs (built once per reading by
-# quasi_lpv_readings.smk and markov.smk); verdicts_evaluate assembles the cells of one
-# quasi-LPV reading from them; verdicts_summary and verdicts_plot write the table, the robust
-# verdicts, the report section (appended by the next default run: optional_sections) and
-# the heat map.
+# lock rule, quasi-LPV the reading and the lock rule, the Markovian run its reading and the
+# lock rule) is one Monte Carlo job (verdicts_runs) on the readings' own designs (built once
+# per reading by quasi_lpv_readings.smk and markov.smk); verdicts_evaluate assembles the
+# cells of one quasi-LPV reading from them on one shard of verdicts.shard_size plants;
+# verdicts_summary and verdicts_plot write the table, the robust verdicts, the report
+# section (appended by the next default run: optional_sections) and the heat map.
 # The helpers (VER_*, ver_*) are in common.smk.
 
 
@@ -73,31 +73,32 @@ rule verdicts_evaluate:
         reference=reference("claims.csv"),
         code=code("verdicts-evaluate"),
     output:
-        claims=f"{VG.VERDICTS_DIR}/cells/{{reading}}.claims.parquet",
-        numbers=f"{VG.VERDICTS_DIR}/cells/{{reading}}.numbers.parquet",
+        claims=VG.cell_path("{reading}", "{shard}", "claims"),
+        numbers=VG.cell_path("{reading}", "{shard}", "numbers"),
     params:
         cfg=VER_GRID,
         runs=lambda w: " ".join(shlex.quote(f"{n}={VG.runset_path(n, 'metrics')},"
                                             f"{VG.runset_path(n, 'trajectories')}")
                                 for n in ver_reading_runs(w.reading)),
     log:
-        "logs/verdicts/evaluate/{reading}.log",
+        "logs/verdicts/evaluate/{reading}/{shard}.log",
     wildcard_constraints:
         reading=V.wildcard(VER_QLPV),
+        shard=V.wildcard(VG.shards(VER)),
     conda:
         "../envs/replicate.yaml"
     shell:
         "python -m replicate verdicts-evaluate --params {params.cfg:q} "
-        "--reading {wildcards.reading} --runs {params.runs} --gains {input.gains:q} "
+        "--reading {wildcards.reading} --shard {wildcards.shard} --runs {params.runs} "
+        "--gains {input.gains:q} "
         "--reference {input.reference:q} --claims {output.claims:q} "
         "--numbers {output.numbers:q} > {log:q} 2>&1"
 
 
 rule verdicts_summary:
     input:
-        claims=expand(f"{VG.VERDICTS_DIR}/cells/{{reading}}.claims.parquet", reading=VER_QLPV),
-        numbers=expand(f"{VG.VERDICTS_DIR}/cells/{{reading}}.numbers.parquet",
-                       reading=VER_QLPV),
+        claims=[VG.cell_path(r, k, "claims") for r in VER_QLPV for k in VG.shards(VER)],
+        numbers=[VG.cell_path(r, k, "numbers") for r in VER_QLPV for k in VG.shards(VER)],
         reference=reference("claims.csv", "table4_energy.csv", "disturbance_ratio.csv"),
         code=code("verdicts-summary"),
     output:

@@ -180,6 +180,15 @@ def _text(path: str, text: str) -> None:
         tmp.write_text(text, encoding="utf-8")
 
 
+def _read_plants(path: str, first: int, stop: int):
+    """The rows of plants ``[first, stop)`` of a run set's table (read by row filter, so a
+    shard holds only its plants in memory)."""
+    import pyarrow.parquet as pq
+
+    return pq.read_table(existing_file(path, "run set table"),
+                         filters=[("plant", ">=", first), ("plant", "<", stop)]).to_pandas()
+
+
 def plants(argv: list[str]) -> int:
     """``verdicts-plants --params JSON --arm CSV --out PARQUET``: the first
     ``verdicts.plants`` plants of the robustness family (``--params``: ``robustness`` and
@@ -231,18 +240,20 @@ def runs(argv: list[str]) -> int:
 
 
 def evaluate(argv: list[str]) -> int:
-    """``verdicts-evaluate --params JSON --reading R --runs RUNSET=METRICS,TRAJECTORIES...
-    --gains FILE... --reference CSV... --claims OUT --numbers OUT``: every claim and number
-    on every plant of the combinations with quasi-LPV reading ``R`` (``--params``:
+    """``verdicts-evaluate --params JSON --reading R --shard I-of-K --runs
+    RUNSET=METRICS,TRAJECTORIES... --gains FILE... --reference CSV... --claims OUT --numbers
+    OUT``: every claim and number on the plants of evaluation shard ``I-of-K``
+    (``verdicts.shard_size`` plants) of the combinations with quasi-LPV reading ``R`` (``--params``:
     ``verdicts``, the readings of ``quasi_lpv`` and ``markov``, ``experiments``,
     ``compare``)."""
     from replicate.paper.claims import load_claims
     from replicate.paper.reference import reference_folder
-    from replicate.studies.verdicts.grid import cell_run_sets, combinations
+    from replicate.studies.verdicts.grid import cell_run_sets, combinations, shard_plants
 
     ap = parser("verdicts-evaluate", evaluate.__doc__)
     ap.add_argument("--params", required=True)
     ap.add_argument("--reading", required=True)
+    ap.add_argument("--shard", required=True, help="i-of-k (verdicts.shard_size plants)")
     ap.add_argument("--runs", nargs="+", required=True, metavar="RUNSET=METRICS,TRAJECTORIES")
     ap.add_argument("--gains", nargs="+", required=True)
     ap.add_argument("--reference", nargs="+", required=True)
@@ -255,6 +266,7 @@ def evaluate(argv: list[str]) -> int:
     files = {k: v.split(",") for k, v in key_files(args.runs, "--runs", "RUNSET",
                                                     check=False).items()}
     claims = load_claims(reference_folder(args.reference))
+    first, stop = shard_plants(cfg["verdicts"], args.shard)
     cache: dict = {}
     c_parts, n_parts = [], []
     for comb in [c for c in combinations(cfg) if c.reading_quasi_lpv == args.reading]:
@@ -265,7 +277,7 @@ def evaluate(argv: list[str]) -> int:
         for rs in sets.values():
             if rs.name not in cache:
                 m, t = files[rs.name]
-                cache[rs.name] = (_read(m), _read(t))
+                cache[rs.name] = (_read_plants(m, first, stop), _read_plants(t, first, stop))
         gains = gains_matrices(cell_gains(cfg, comb))
         c, n = evaluate_cell(comb, {k: cache[rs.name] for k, rs in sets.items()}, gains,
                              claims, cfg["compare"], cfg["experiments"])
@@ -275,7 +287,8 @@ def evaluate(argv: list[str]) -> int:
         raise ValueError(f"--reading {args.reading!r}: no combination of the grid has it")
     _write(args.claims, pd.concat(c_parts, ignore_index=True))
     _write(args.numbers, pd.concat(n_parts, ignore_index=True))
-    print(f"verdicts-evaluate {args.reading}: {len(c_parts)} combinations")
+    print(f"verdicts-evaluate {args.reading} {args.shard}: {len(c_parts)} combinations, "
+          f"plants {first}..{stop - 1}")
     return 0
 
 
@@ -324,6 +337,11 @@ def summary(argv: list[str]) -> int:
     if got != {c.name for c in combos}:
         raise ValueError(f"--claims-in: combinations {sorted(got)}; the grid has "
                          f"{sorted(c.name for c in combos)}")
+    n = int(cfg["verdicts"]["plants"])
+    if pc.duplicated(["combination", "plant", "claim"]).any() or set(
+            pc.groupby("combination")["plant"].nunique()) != {n}:
+        raise ValueError(f"--claims-in: each combination needs its {n} plants exactly once "
+                         "(one file per evaluation shard)")
     table = claim_table(pc, combos, conf)
     cv = claim_verdicts(table, conf)
     nv = number_verdicts(pn, combos, _paper_numbers(refdir),

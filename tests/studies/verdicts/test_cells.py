@@ -156,3 +156,46 @@ def test_a_two_cell_grid_reaches_the_summary_with_the_verdicts_by_hand(grid, tmp
     assert cmd.plot(["--table", out["table"], "--summary", out["csv"], "--style", style,
                      "--pdf", str(pdf), "--png", str(png)]) == 0
     assert png.stat().st_size > 0
+
+
+def test_evaluation_shards_give_the_rows_of_one_job(grid, batch_gains, tmp_path,  # noqa: F811
+                                                   monkeypatch):
+    """verdicts-evaluate on shards of 2 plants reads only its plants' rows and gives the
+    rows of the whole grid on one shard of 4 (A-VER-3)."""
+    import shutil
+
+    _, sets, cells = grid
+    monkeypatch.chdir(tmp_path)
+    for p in all_gains():  # the cells' designs at the vocabulary's paths
+        (tmp_path / p).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(batch_gains[p], tmp_path / p)
+    runs = []
+    for name, (m, t) in sets.items():
+        files = [tmp_path / G.runset_path(name, k) for k in ("metrics", "trajectories")]
+        files[0].parent.mkdir(parents=True, exist_ok=True)
+        m.to_parquet(files[0])
+        t.to_parquet(files[1])
+        runs.append(f"{name}={files[0]},{files[1]}")
+    reading = CFG["verdicts"]["quasi_lpv_readings"][0]
+    got = []
+    for size in (4, 2):
+        ver = {**CFG["verdicts"], "shard_size": size}
+        params = json.dumps({**{k: CFG[k] for k in ("quasi_lpv", "markov", "experiments")},
+                             "verdicts": ver, "compare": COMPARE})
+        parts = []
+        for shard in G.shards(ver):
+            out = [str(tmp_path / f"{size}_{shard}.{k}.parquet") for k in ("c", "n")]
+            assert cmd.evaluate(["--params", params, "--reading", reading, "--shard", shard,
+                                 "--runs", *runs, "--gains", *all_gains(), "--reference",
+                                 str(REFERENCE_DIR / "claims.csv"), "--claims", out[0],
+                                 "--numbers", out[1]]) == 0
+            part = pd.read_parquet(out[0])
+            assert set(part["plant"]) == set(range(*G.shard_plants(ver, shard)))
+            parts.append(part)
+        got.append(pd.concat(parts).sort_values(["combination", "plant"], kind="stable")
+                   .reset_index(drop=True))
+    assert len(G.shards({**CFG["verdicts"], "shard_size": 2})) == 2
+    pd.testing.assert_frame_equal(got[0], got[1])
+    want = (pd.concat([cells[c.name][0] for c in G.combinations(CFG)])
+            .sort_values(["combination", "plant"], kind="stable").reset_index(drop=True))
+    pd.testing.assert_frame_equal(got[0][want.columns], want)

@@ -48,6 +48,7 @@ from replicate.core.errors import ConfigError
 __all__ = ["AXES", "AXIS_CONFIG", "VERDICTS_DIR", "Combination", "RunSet", "axis_values",
            "combinations", "default_combination", "run_set", "run_sets", "cell_run_sets",
            "lock_experiments", "apply_lock_rule", "check_grid", "runset_path", "plants_path",
+           "shards", "shard_plants", "cell_path",
            "TABLE", "PLANT_CLAIMS", "PLANT_NUMBERS", "SUMMARY", "SECTION", "FIGURE"]
 
 AXES = ("reading_quasi_lpv", "lock_rule", "reading_markov")
@@ -194,21 +195,51 @@ def runset_path(name: str, kind: str) -> str:
     return f"{VERDICTS_DIR}/runs/{name}.{kind}.parquet"
 
 
+def shards(ver: dict) -> list[str]:
+    """The evaluation shards ``i-of-k`` of ``verdicts`` (``ceil(plants / shard_size)``).
+
+    >>> shards({"plants": 32, "shard_size": 12})
+    ['1-of-3', '2-of-3', '3-of-3']
+    """
+    k = -(-int(ver["plants"]) // int(ver["shard_size"]))
+    return [f"{i}-of-{k}" for i in range(1, k + 1)]
+
+
+def shard_plants(ver: dict, item: str) -> tuple[int, int]:
+    """Plants ``[first, stop)`` of evaluation shard ``item`` (one of :func:`shards`).
+
+    >>> shard_plants({"plants": 32, "shard_size": 12}, "3-of-3")
+    (24, 32)
+    """
+    if item not in shards(ver):
+        raise ValueError(f"shard {item!r}: expected one of {shards(ver)}")
+    i, size = int(item.split("-")[0]), int(ver["shard_size"])
+    return (i - 1) * size, min(i * size, int(ver["plants"]))
+
+
+def cell_path(reading: str, shard: str, kind: str) -> str:
+    """The plant rows (``claims`` or ``numbers``) of one quasi-LPV reading's cells on one
+    evaluation shard."""
+    return f"{VERDICTS_DIR}/cells/{reading}/{shard}.{kind}.parquet"
+
+
 def check_grid(cfg: dict) -> None:
     """The rules of ``verdicts`` the schema cannot express: every listed value known (a
-    reading of its section, a lock rule), no value twice, no empty axis, plants >= 1.
+    reading of its section, a lock rule), no value twice, no empty axis, plants and
+    shard_size >= 1.
 
-    >>> cfg = {"verdicts": {"plants": 0, "quasi_lpv_readings": None, "lock_rules": None,
-    ...                     "markov_readings": None}}
+    >>> cfg = {"verdicts": {"plants": 0, "shard_size": 32, "quasi_lpv_readings": None,
+    ...                     "lock_rules": None, "markov_readings": None}}
     >>> check_grid(cfg)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     replicate.core.errors.ConfigError: config key 'verdicts.plants' = 0: rule 'an integer >= 1'
     """
     ver = cfg["verdicts"]
-    n = ver["plants"]
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ConfigError("verdicts.plants", n, "an integer >= 1")
+    for key in ("plants", "shard_size"):
+        n = ver[key]
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ConfigError(f"verdicts.{key}", n, "an integer >= 1")
     for axis in AXES:
         key = AXIS_CONFIG[axis]
         given = ver[key.split(".")[1]]
