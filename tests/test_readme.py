@@ -90,6 +90,14 @@ INSTEAD = {
         "snakemake -n --cores 2 general_faults",
         "the 56-mode design and the runs with a fault in each joint take minutes; the "
         "designs and runs are tested on their own in tests/studies/general_faults/"),
+    "snakemake --cores 1 quasi_lpv_readings": (
+        "snakemake -n --cores 1 quasi_lpv_readings",
+        "designs six more quasi-LPV designs and their runs (minutes); the readings are tested "
+        "in tests/studies/quasi_lpv_readings/ (and its degrees AAA design stops, A-QLPV-20)"),
+    "snakemake --cores 2 verdicts": (
+        "snakemake -n --cores 2 verdicts",
+        "72 run sets over 32 plants (about 5 min on 2 cores); the study is tested on 4 plants "
+        "in tests/studies/verdicts/"),
 }
 """Commands that cannot run within the suite: what runs instead, and why."""
 

@@ -13,10 +13,12 @@ from snakemake.settings.types import DeploymentMethod
 from replicate.studies.markov_readings import readings as MR
 from replicate.studies.quasi_lpv_readings import readings as QR
 from replicate.studies.sensitivity import registry as S
+from replicate.studies.verdicts import grid as VG
 from replicate.arm import faults as F
 from replicate.core import vocabulary as V
 from replicate.cli import command_function
 from replicate.commands.common import key_file_args  # KEY=FILE arguments, shell-quoted
+from replicate.commands.verdicts import cell_gains, run_set_gains
 from replicate.config import check_config, validate_config
 from replicate.paper.reference import REFERENCE_FILES
 from replicate.sources import PACKAGE_ROOT, command_sources
@@ -265,7 +267,7 @@ sens_figure = S.tornado_figure  # the PDF and PNG of a headline number's tornado
 
 def optional_sections():
     """Report sections of studies outside the default run (sensitivity, general faults, the
-    quasi-LPV readings), when
+    quasi-LPV readings, the verdicts), when
     their last results exist: ``(paths, digest)``. They are params, not inputs, of the
     report, so the default run never runs those studies; the digest reruns the report when
     a study's results change."""
@@ -273,7 +275,9 @@ def optional_sections():
 
     from replicate.studies.general_faults.names import GENERAL_SECTION  # issue 15 (general_faults.smk)
 
-    paths = [p for p in (SENS_SECTION, GENERAL_SECTION, QR.READINGS_SECTION)
+    from replicate.studies.verdicts.grid import SECTION as VERDICTS_SECTION  # issue 21
+
+    paths = [p for p in (SENS_SECTION, GENERAL_SECTION, QR.READINGS_SECTION, VERDICTS_SECTION)
              if os.path.isfile(p)]
     digest = hashlib.sha256(b"".join(open(p, "rb").read() for p in paths)).hexdigest()
     return " ".join(shlex.quote(p) for p in paths), digest
@@ -353,3 +357,48 @@ def qlpv_friction_gains(w):
         return {p: V.gains_path("game_theory", p)
                 for p in V.EXPERIMENTS[QR.FRICTION_EXPERIMENT].phases}
     return qlpv_reading_gains(w.reading, QR.FRICTION_EXPERIMENT)
+
+
+# --- the verdicts study (workflow/rules/verdicts.smk) ---------------------------------------
+
+VER = config["verdicts"]
+VER_RUN_SETS = {rs.name: rs for rs in VG.run_sets(config)}
+VER_QLPV = VG.axis_values(config, "reading_quasi_lpv")
+VER_GRID = json.dumps(
+    {"verdicts": VER,
+     "quasi_lpv": {k: config["quasi_lpv"][k] for k in ("reading", "readings")},
+     "markov": {k: config["markov"][k] for k in ("reading", "readings")},
+     "experiments": config["experiments"],
+     "compare": {k: config["compare"][k] for k in ("claim_params", "energy_method")}},
+    sort_keys=True)
+
+
+def ver_run_set_params(w):
+    """The slice a run set depends on: its run's experiment, the plant family's I/O and the
+    run set's axes."""
+    rs = VER_RUN_SETS[w.runset]
+    rob = {k: v for k, v in config["robustness"].items() if k not in ("study", "summary")}
+    return json.dumps(
+        {"run_set": {k: getattr(rs, k) for k in ("experiment", "controller",
+                                                 *VG.AXES)},
+         "experiments": {rs.experiment: config["experiments"][rs.experiment]},
+         "simulation": config["simulation"], "brakes": config["brakes"],
+         "plant": config["plant"], "robustness": rob},
+        sort_keys=True)
+
+
+def ver_run_set_gains(w):
+    return run_set_gains(config, VER_RUN_SETS[w.runset])
+
+
+def ver_reading_runs(reading):
+    """The run sets of the cells with quasi-LPV reading ``reading``."""
+    names = {rs.name for c in VG.combinations(config) if c.reading_quasi_lpv == reading
+             for rs in VG.cell_run_sets(config, c).values()}
+    return [n for n in VER_RUN_SETS if n in names]
+
+
+def ver_reading_gains(reading):
+    files = {f for c in VG.combinations(config) if c.reading_quasi_lpv == reading
+             for f in cell_gains(config, c).values()}
+    return sorted(files)
