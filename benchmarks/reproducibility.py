@@ -51,7 +51,7 @@ from replicate.core import io  # noqa: E402
 from replicate.core.markdown import markdown_table  # noqa: E402
 from replicate.core.reproducibility import GAINS_RTOL, RUNS_RTOL  # noqa: E402
 from replicate.core.vocabulary import RUNS, trajectory_path  # noqa: E402
-from tests.paper.test_regression import key_numbers  # noqa: E402
+from replicate.paper.metrics import pinned_numbers as key_numbers  # noqa: E402
 from tests.workspace import copy_workflow, workflow_env  # noqa: E402
 
 KERNELS = ("default", "Prescott", "Haswell")

@@ -289,10 +289,11 @@ CATEGORIES = ("Figures of the paper", "Tables of the paper")
 
 def report_categories() -> list[str]:
     """The report categories of the default run's rules (the studies outside the default
-    run, sensitivity and general faults, put none in its report)."""
+    run, sensitivity, general faults, the quasi-LPV readings and the verdicts, put none in
+    its report)."""
     found = []
     for smk in sorted((ROOT / "workflow" / "rules").glob("*.smk")):
-        if smk.stem not in ("sensitivity", "general_faults"):
+        if smk.stem not in ("sensitivity", "general_faults", "quasi_lpv_readings", "verdicts"):
             found += re.findall(r'category="([^"]+)"', smk.read_text(encoding="utf-8"))
     return sorted(set(found))
 

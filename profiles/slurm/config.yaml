@@ -27,6 +27,11 @@ set-resources:
   game_theory_gains: {runtime: 5, mem_mb: 1000}
   quasi_lpv_gains: {runtime: 30, mem_mb: 4000}
   quasi_lpv_variant_gains: {runtime: 30, mem_mb: 4000}
+  # the quasi-LPV readings (workflow/rules/quasi_lpv_readings.smk, outside the default run)
+  quasi_lpv_reading_gains: {runtime: 30, mem_mb: 4000}
+  quasi_lpv_reading_simulate: {runtime: 10, mem_mb: 2000}
+  quasi_lpv_reading_friction: {runtime: 30, mem_mb: 4000}
+  quasi_lpv_readings_table: {runtime: 10, mem_mb: 2000}
   markov_gains: {runtime: 15, mem_mb: 2000}
   simulate: {runtime: 10, mem_mb: 1500}
   disturbance_ratio: {runtime: 5, mem_mb: 1000}

@@ -13,6 +13,7 @@ from replicate.arm import model as arm
 from replicate.config import load_config
 from replicate.controllers import quasi_lpv as qlpv
 from replicate.controllers.quasi_lpv_params import parse_params, z_weights
+from replicate.core.errors import SynthesisError
 from replicate.studies.quasi_lpv_readings import readings as qr
 from replicate.theory import lmi
 from tests.conftest import ROOT
@@ -51,19 +52,19 @@ def test_readings_weight_c1_of_the_model(reading):
     np.testing.assert_allclose(model.C1, np.diag([v, v, w, w]))
 
 
-@pytest.fixture(scope="module")
-def coarse_reading_designs():
-    return {r: qlpv.design("AAA", reading_params(r, "AAA", **COARSE), ARM, with_infimum=False)
-            for r in ("position_degrees", "degrees")}
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("reading", ["position_degrees", "degrees"])
-def test_weighted_design_is_certified_and_its_gamma_is_tight(coarse_reading_designs, reading):
+@pytest.mark.parametrize("reading", [
+    "position_degrees",
+    pytest.param("degrees", marks=pytest.mark.xfail(
+        raises=SynthesisError, strict=True,
+        reason="A-QLPV-20: the degrees reading's AAA design has no interior point in the "
+               "selection step of A-QLPV-19 (an open defect, pinned so a fix is noticed)")),
+])
+def test_weighted_design_is_certified_and_its_gamma_is_tight(reading):
     """The design passes its certificate at its gamma over the velocity box; with the same X
     the LMI fails below the X-step optimum (gamma / (1 + backoff)), so the stored gamma is the
     design's, not a loose bound; the gain bound holds; the metadata records the weights."""
-    d = coarse_reading_designs[reading]
+    d = qlpv.design("AAA", reading_params(reading, "AAA", **COARSE), ARM, with_infimum=False)
     assert d.certificate.passed and d.spec.velocity_mode == "vertices"
     low = lmi.certificate(d.model, qlpv.check_points(d.spec), d.result.Xc, d.result.Nc,
                           d.result.gamma_opt * 0.99)

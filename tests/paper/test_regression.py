@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -23,7 +22,7 @@ from replicate.config import load_config
 from replicate.core import io
 from replicate.core.reproducibility import RUNS_ATOL, RUNS_RTOL
 from replicate.core.vocabulary import RUNS, trajectory_path
-from replicate.paper.metrics import energy, joint_columns, settling_time
+from replicate.paper.metrics import pinned_numbers
 
 PINNED = Path(__file__).resolve().parents[1] / "data" / "pinned_runs.csv"
 RTOL, ATOL = RUNS_RTOL, RUNS_ATOL
@@ -31,14 +30,8 @@ SETTLE_BAND_DEG = 1.0
 
 
 def key_numbers(df: pd.DataFrame, qf_deg) -> dict:
-    """The pinned quantities of one trajectory."""
-    t = df["t"].to_numpy(dtype=float)
-    err = np.degrees(joint_columns(df, "q")) - np.asarray(qf_deg, dtype=float)
-    tau = joint_columns(df, "tau")
-    return {"final_error_deg": float(np.abs(err[-1]).max()),
-            "peak_torque_Nm": float(np.abs(tau).max()),
-            "energy_Nms": energy(t, tau),
-            "settling_time_s": settling_time(t, err, 0.0, SETTLE_BAND_DEG)}
+    """The pinned quantities of one trajectory (:func:`replicate.paper.metrics.pinned_numbers`)."""
+    return pinned_numbers(df, qf_deg, SETTLE_BAND_DEG)
 
 
 def test_pinned_table_covers_every_run():

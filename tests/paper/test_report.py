@@ -282,7 +282,7 @@ def test_report_verdicts_follow_the_numbers(tmp_path):
     assert "| match |" in rows["T1-m_kg-1"]
     assert "| differs |" in rows["G-VI-A-quasi_lpv"]       # 1.0 vs 1.2: 17 %
     # a difference carries its explanation and the register link of its topic
-    assert "implementable controller" in rows["G-VI-A-quasi_lpv"]
+    assert "sampled-data rule" in rows["G-VI-A-quasi_lpv"]
     assert "A-QLPV-6" in rows["G-VI-A-quasi_lpv"]
     # a match carries its derivation too (game theory: gamma is a design input), and a
     # match without an explanation row carries none

@@ -50,8 +50,7 @@ rule verdicts_runs:
         trajectories=VG.runset_path("{runset}", "trajectories"),
     params:
         cfg=ver_run_set_params,
-        gains=lambda w: " ".join(shlex.quote(f"{k}={v}")
-                                 for k, v in ver_run_set_gains(w).items()),
+        gains=lambda w: key_file_args(ver_run_set_gains(w)),
     log:
         "logs/verdicts/runs/{runset}.log",
     wildcard_constraints:
@@ -77,9 +76,9 @@ rule verdicts_evaluate:
         numbers=VG.cell_path("{reading}", "{shard}", "numbers"),
     params:
         cfg=VER_GRID,
-        runs=lambda w: " ".join(shlex.quote(f"{n}={VG.runset_path(n, 'metrics')},"
-                                            f"{VG.runset_path(n, 'trajectories')}")
-                                for n in ver_reading_runs(w.reading)),
+        runs=lambda w: key_file_args(
+            (n, f"{VG.runset_path(n, 'metrics')},{VG.runset_path(n, 'trajectories')}")
+            for n in ver_reading_runs(w.reading)),
     log:
         "logs/verdicts/evaluate/{reading}/{shard}.log",
     wildcard_constraints:

@@ -9,7 +9,7 @@ Examples
 >>> json_arg("[1]", "--params")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-ValueError: --params = '[1]': expected a JSON object
+replicate.core.errors.ConfigError: config key '--params' = [1]: rule 'must be a mapping'
 """
 
 from __future__ import annotations

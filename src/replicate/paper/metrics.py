@@ -342,3 +342,26 @@ def disturbance_ratio(df, start_s: float, taud=None) -> dict:
     return {"start_sample_s": float(t[k0]), "peak_Nm": peak.tolist(),
             "torque_at_start_Nm": tau0.tolist(), "per_joint": per.tolist(), "ratio": ratio,
             "ratio_of_maxima": rom}
+
+
+def pinned_numbers(df, qf_deg, settle_band_deg: float = 1.0) -> dict:
+    """The key numbers of one run that ``tests/data/pinned_runs.csv`` pins and the
+    cross-kernel check compares: ``final_error_deg`` (max_j |q_j(t_end) - qf_j|),
+    ``peak_torque_Nm`` (max |tau|), ``energy_Nms`` (Table IV's sum_j int |tau_j| dt) and
+    ``settling_time_s`` (from when max_j |q_j - qf_j| stays within ``settle_band_deg``).
+
+    >>> import pandas as pd
+    >>> t = np.linspace(0.0, 1.0, 11)
+    >>> cols = {f"q{j}": np.radians(np.full(11, 10.0)) for j in (1, 2, 3)}
+    >>> cols.update({f"tau{j}": np.zeros(11) for j in (1, 2, 3)})
+    >>> got = pinned_numbers(pd.DataFrame({"t": t, **cols}), [10.0, 10.0, 10.0])
+    >>> [round(got[k], 9) for k in sorted(got)]
+    [0.0, 0.0, 0.0, 0.0]
+    """
+    t = df["t"].to_numpy(dtype=float)
+    err = np.degrees(joint_columns(df, "q")) - np.asarray(qf_deg, dtype=float)
+    tau = joint_columns(df, "tau")
+    return {"final_error_deg": float(np.abs(err[-1]).max()),
+            "peak_torque_Nm": float(np.abs(tau).max()),
+            "energy_Nms": energy(t, tau),
+            "settling_time_s": settling_time(t, err, 0.0, settle_band_deg)}
