@@ -24,7 +24,6 @@ Examples
 
 from __future__ import annotations
 
-import importlib
 import math
 import time
 
@@ -32,13 +31,12 @@ import numpy as np
 
 from replicate.arm.faults import FAULT_PHASES
 from replicate.arm.model import ArmParameters
-from replicate.core.vocabulary import CONTROLLER_MODULES, CONTROLLERS
-from replicate.paper.experiments import build_simulation, outcome_record
+from replicate.paper.experiments import build_simulation, controller_factory, outcome_record
 from replicate.simulation.batch import Divergence
 from replicate.simulation.simulate import Simulation
 from replicate.studies.general_faults.names import GENERAL_RUNS, SCENARIO_BASE
 
-__all__ = ["build_fault_simulation", "fault_controller_factory", "DivergenceGuard",
+__all__ = ["build_fault_simulation", "DivergenceGuard",
            "run_fault"]
 
 
@@ -87,27 +85,6 @@ class DivergenceGuard:
         return _Guarded()
 
 
-def fault_controller_factory(controller: str, gains: dict[str, str], arm: ArmParameters):
-    """``phase -> controller`` from gains files: a phase's own file (``{phase: path}``), or
-    for ``markovian`` one file (key ``markov``) of the 24-mode design (the paper's
-    controller) or of the 56-mode design (the design's phases are its ``phase_order``).
-    Each file is read as a :class:`~replicate.core.io.Gains`; every controller module
-    takes the phases of :data:`~replicate.arm.partition.GENERAL_PARTITIONS`."""
-    from replicate.core.io import load_gains
-
-    mod = importlib.import_module(CONTROLLER_MODULES[controller])
-    if controller == CONTROLLERS[2]:
-        design = load_gains(gains["markov"])
-        return lambda ph: mod.controller_from_gains(design, ph, arm)
-
-    def make(phase: str):
-        if phase not in gains:
-            raise ValueError(f"controller {controller!r}, phase {phase!r}: no gains file given")
-        return mod.controller_from_gains(load_gains(gains[phase]), phase, arm)
-
-    return make
-
-
 def run_fault(joint: int, scenario: str, controller: str, cfg: dict, gains: dict[str, str],
               arm: ArmParameters, divergence: dict):
     """Simulate one run of the study; return ``(frame, metadata)``; ``divergence`` is
@@ -116,7 +93,7 @@ def run_fault(joint: int, scenario: str, controller: str, cfg: dict, gains: dict
         raise ValueError(f"run {joint}/{scenario}/{controller}: not a run of the study")
     guard = DivergenceGuard(divergence["max_error_deg"], divergence["max_speed_deg_s"])
     sim = build_fault_simulation(joint, scenario, cfg,
-                                 fault_controller_factory(controller, gains, arm), arm, guard)
+                                 controller_factory(controller, gains, arm), arm, guard)
     t0 = time.perf_counter()
     result = sim.run()
     meta = {"fault_joint": joint, "scenario": scenario, "experiment": SCENARIO_BASE[scenario],

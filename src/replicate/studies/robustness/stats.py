@@ -27,6 +27,8 @@ import math
 
 import numpy as np
 
+from replicate.theory.statistics import wilson
+
 __all__ = ["VERDICTS", "CONCLUSIONS", "wilson", "summarize", "conclusion", "claim_fractions",
            "number_ranges"]
 
@@ -38,26 +40,6 @@ VERDICTS = ("supported", "not supported", "not evaluated")
 
 CONCLUSIONS = ("unchanged", "reversed", "depends on the plant", "not evaluated")
 """How a claim's nominal verdict fares over the plants (:func:`conclusion`)."""
-
-
-def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """The Wilson score interval of the fraction ``k / n`` (NaN, NaN for ``n = 0``).
-
-    ``(p + z^2/2n -+ z sqrt(p (1 - p)/n + z^2/4n^2)) / (1 + z^2/n)``, ``p = k/n``, ``z`` the
-    normal quantile of ``(1 + confidence)/2``; computed by :func:`scipy.stats.binomtest`.
-
-    >>> [round(v, 4) for v in wilson(0, 64)]
-    [0.0, 0.0566]
-    """
-    from scipy.stats import binomtest
-
-    k, n = int(k), int(n)
-    if not 0 <= k <= n:
-        raise ValueError(f"wilson: k = {k}, n = {n}; need 0 <= k <= n")
-    if n == 0:
-        return math.nan, math.nan
-    ci = binomtest(k, n).proportion_ci(confidence_level=float(confidence), method="wilson")
-    return float(ci.low), float(ci.high)
 
 
 def summarize(values, pct=(5.0, 95.0)) -> dict:

@@ -32,30 +32,12 @@ from __future__ import annotations
 import math
 
 from replicate.studies.verdicts.grid import AXES
+from replicate.theory.statistics import wilson
 
 __all__ = ["CELL_CLASSES", "wilson", "percentile_range", "cell_class", "robust_verdict",
            "claim_verdicts", "number_verdicts"]
 
 CELL_CLASSES = ("holds", "fails", "mixed", "not evaluated")
-
-
-def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """The Wilson score interval of ``k / n`` (NaN, NaN for ``n = 0``): scipy's
-    ``binomtest(k, n).proportion_ci(method="wilson")``, the robustness study's interval
-    (a study may not import another study; a test checks that the two agree).
-
-    >>> [round(v, 4) for v in wilson(8, 10)]
-    [0.4902, 0.9433]
-    """
-    from scipy.stats import binomtest
-
-    k, n = int(k), int(n)
-    if not 0 <= k <= n:
-        raise ValueError(f"wilson: k = {k}, n = {n}; need 0 <= k <= n")
-    if n == 0:
-        return math.nan, math.nan
-    ci = binomtest(k, n).proportion_ci(confidence_level=float(confidence), method="wilson")
-    return float(ci.low), float(ci.high)
 
 
 def percentile_range(values, pct=(5.0, 95.0)) -> dict:
