@@ -13,7 +13,6 @@ from replicate.arm import model as arm
 from replicate.config import load_config
 from replicate.controllers import quasi_lpv as qlpv
 from replicate.controllers.quasi_lpv_params import parse_params, z_weights
-from replicate.core.errors import SynthesisError
 from replicate.studies.quasi_lpv_readings import readings as qr
 from replicate.theory import lmi
 from tests.conftest import ROOT
@@ -53,13 +52,7 @@ def test_readings_weight_c1_of_the_model(reading):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("reading", [
-    "position_degrees",
-    pytest.param("degrees", marks=pytest.mark.xfail(
-        raises=SynthesisError, strict=True,
-        reason="A-QLPV-20: the degrees reading's AAA design has no interior point in the "
-               "selection step of A-QLPV-19 (an open defect, pinned so a fix is noticed)")),
-])
+@pytest.mark.parametrize("reading", ["position_degrees", "degrees"])
 def test_weighted_design_is_certified_and_its_gamma_is_tight(reading):
     """The design passes its certificate at its gamma over the velocity box; with the same X
     the LMI fails below the X-step optimum (gamma / (1 + backoff)), so the stored gamma is the
@@ -76,3 +69,9 @@ def test_weighted_design_is_certified_and_its_gamma_is_tight(reading):
     # the weights raise the position gain: k_p >= w at rest (the LQR limit, issue 23)
     k0 = d.K_grid[np.argmin(np.abs(d.rho_grid).sum(1))]
     assert np.all(np.diag(k0[:, k0.shape[0]:]) >= DEG * (1 - 1e-3))
+    # A-QLPV-20: the degrees reading's set of certificates at the backed-off level is
+    # thinner than the solver's tolerance (its deepest point is not resolved), so its
+    # selection starts from the centring optimum; position_degrees' from the margin program
+    starts = [h["start"] for h in d.result.history if h["step"] == "select-X"]
+    assert starts == (["warm"] if reading == "degrees" else ["margin"])
+    assert d.result.margin > 0 and (d.result.margin < 1e-6) == (reading == "degrees")

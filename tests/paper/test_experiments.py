@@ -80,6 +80,28 @@ def test_underactuated_phase1_drives_passive_joint_to_set_point(runs):
     assert np.ptp(np.degrees(locked["q2"])) < 1.5  # brake compliance (A-SIM-3)
 
 
+def test_every_trajectory_carries_its_task_outcome_as_columns(runs, tmp_path):
+    """Issue 20: a run's ``outcome``, ``lock_time_s`` and ``lock_cycles`` are columns of its
+    trajectory (constant over the run, equal to the metadata's) and survive the parquet
+    round trip; a run without a passive joint has no lock time."""
+    for name, (f, meta) in runs.items():
+        for col in ("outcome", "lock_time_s", "lock_cycles"):
+            assert f[col].nunique(dropna=False) == 1, (name, col)
+        assert f["outcome"].iloc[0] == meta["outcome"]
+        assert int(f["lock_cycles"].iloc[0]) == meta["lock_cycles"]
+        np.testing.assert_equal(f["lock_time_s"].iloc[0], meta["lock_time_s"])
+        io.write_trajectory(tmp_path / f"{name}.parquet", f, metadata=meta)
+        back, _ = io.read_trajectory(tmp_path / f"{name}.parquet")
+        assert back["outcome"].iloc[-1] == meta["outcome"]
+    assert np.isnan(runs["fully_actuated"][0]["lock_time_s"]).all()
+    assert runs["fully_actuated"][0]["lock_cycles"].eq(0).all()
+    under, meta = runs["underactuated"]
+    assert meta["outcome"] == "completed" and under["lock_cycles"].eq(1).all()
+    # the lock time is the start of the phase that follows the lock (APA_l)
+    apa_l = [e["t"] for e in meta["events"] if e["phase"] == "APA_l"]
+    assert under["lock_time_s"].iloc[0] == pytest.approx(apa_l[0])
+
+
 def test_disturbance_time_base_reading(runs):
     """A-EXP-1: measured from t = 0 the peak/torque ratio is near the paper's 40 % / 30 %;
     measured from the disturbance start it is tens of times larger."""

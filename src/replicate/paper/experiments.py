@@ -48,7 +48,7 @@ from replicate.core.vocabulary import (
 from replicate.paper.metrics import disturbance_ratio
 from replicate.simulation.batch import Divergence
 from replicate.simulation.lock import LockRule, Unlock
-from replicate.simulation.outcome import run_outcome
+from replicate.simulation.outcome import run_outcome, with_outcome_columns
 from replicate.simulation.simulate import (
     AfterDuration,
     AtTime,
@@ -296,6 +296,7 @@ def run_experiment(name: str, controller: str, cfg: dict, gains: dict[str, str],
             "plant": cfg["plant"]}
     exp = cfg["experiments"][name]
     meta.update(outcome_record(sim, result, exp, cfg.get("robustness")))
+    frame = with_outcome_columns(frame, meta)  # outcome, lock_time_s, lock_cycles (issue 20)
     if EXPERIMENTS[name].disturbance:
         meta["disturbance"] = exp["disturbance"]
         meta["disturbance_ratio"] = disturbance_ratios(frame, exp["disturbance"])

@@ -27,11 +27,31 @@ from replicate.simulation.batch import Divergence, uncontrolled_joints
 from replicate.simulation.lock import task_outcome
 from replicate.simulation.simulate import JointSettled
 
-__all__ = ["OUTCOME_COLUMNS", "lock_phases", "run_outcome", "batch_outcomes"]
+__all__ = ["OUTCOME_COLUMNS", "lock_phases", "run_outcome", "batch_outcomes",
+           "with_outcome_columns"]
 
 OUTCOME_COLUMNS = ("outcome", "lock_time_s", "lock_cycles")
 """What a run records beside its metrics: the outcome, the first lock of the passive joint
 (NaN if it never locked) and the number of locks (``retry`` may lock more than once)."""
+
+
+def with_outcome_columns(frame, record: dict):
+    """``frame`` with the run's :data:`OUTCOME_COLUMNS` as constant columns (issue 20: a
+    trajectory carries its task outcome as columns, not only in the parquet metadata), from
+    the ``record`` of :func:`run_outcome`. A frame that already has one of them raises.
+
+    >>> import pandas as pd
+    >>> f = with_outcome_columns(pd.DataFrame({"t": [0.0, 0.01]}),
+    ...     {"outcome": "never_locked", "lock_time_s": float("nan"), "lock_cycles": 0})
+    >>> f.columns.tolist(), f["outcome"].tolist()
+    (['t', 'outcome', 'lock_time_s', 'lock_cycles'], ['never_locked', 'never_locked'])
+    """
+    clash = [c for c in OUTCOME_COLUMNS if c in frame.columns]
+    if clash:
+        raise ValueError(f"trajectory already has the outcome columns {clash}")
+    return frame.assign(outcome=str(record["outcome"]),
+                        lock_time_s=float(record["lock_time_s"]),
+                        lock_cycles=int(record["lock_cycles"]))
 
 
 def lock_phases(phases) -> list[int]:

@@ -40,7 +40,7 @@ import scipy.linalg as sla
 from replicate.core.errors import SynthesisError
 from replicate.theory.result import SolverInfo
 
-__all__ = ["analytic_centre", "margin_program", "DECREMENT_TOL", "FLOOR_TOL"]
+__all__ = ["analytic_centre", "interior", "margin_program", "DECREMENT_TOL", "FLOOR_TOL"]
 
 DECREMENT_TOL = 1e-10
 """Newton decrement ``lambda = ||grad||_{H^-1}`` at which the centre is reached: the
@@ -82,6 +82,21 @@ def _slacks(program, theta):
         return S, [np.linalg.cholesky(s) for s in S]
     except np.linalg.LinAlgError:
         return S, None
+
+
+def interior(program, theta) -> bool:
+    """Whether ``theta`` is strictly inside the set of ``program``: every ``-F_j(theta)``
+    has a Cholesky factor (exact arithmetic on the data, no solver tolerance).
+
+    >>> import numpy as np
+    >>> from replicate.theory.congruence_lmi import CongruenceProgram
+    >>> F = np.zeros((2, 2, 1, 1)); F[0, 0], F[0, 1], F[1, 0], F[1, 1] = -3.0, 1.0, -1.0, -1.0
+    >>> prog = CongruenceProgram.from_dense([F], [0.0])
+    >>> interior(prog, np.array([2.9])), interior(prog, np.array([3.0]))
+    (True, False)
+    """
+    theta = np.asarray(theta, dtype=float)
+    return bool(np.all(np.isfinite(theta)) and _slacks(program, theta)[1] is not None)
 
 
 def _barrier(chol) -> float:

@@ -29,7 +29,7 @@ import numpy as np
 
 from replicate.core.errors import SynthesisError
 from replicate.theory import lmi12_programs as programs
-from replicate.theory.analytic_centre import analytic_centre, margin_program
+from replicate.theory.analytic_centre import analytic_centre, interior, margin_program
 from replicate.theory.lmi import LPVModel, lmi12, n_of, x_of
 from replicate.theory.lmi_program import ProgramSolver
 from replicate.theory.result import SolverInfo
@@ -40,6 +40,9 @@ SELECT_FRACTION = 0.5
 """The selection step (1c) centres X in the set where LMI (12) holds with the margin
 ``SELECT_FRACTION * t*`` (``t*`` the largest margin of step 1b): most of the largest
 margin is kept, and the set has room for a well-conditioned centre (A-QLPV-19)."""
+WARM_MAX_ITER = 200
+"""Newton steps allowed in a selection: from the margin program's point the centre takes
+10-30; from a warm start near a face of a thin set up to about 50 (A-QLPV-20)."""
 N_REG = 1e-9
 """The N selection (2b) minimises the barrier plus ``N_REG ||N||^2 / 2``: N enters LMI (12)
 through ``N(rho) X`` only, and on a coarse grid some direction of the ``N_i`` may change no
@@ -87,6 +90,7 @@ class _Iteration:
         self.rng = np.random.default_rng(seed)
         self.history: list[dict] = []
         self.infos: list[SolverInfo] = []
+        self.n_warm: np.ndarray | None = None
         m = model
         self.shape_N = (len(m.gbasis), m.n_pairs, m.n)
 
@@ -135,26 +139,41 @@ class _Iteration:
         self.record(it, "centre", gamma_c, info, margin=float(theta[-1]))
         return theta, float(theta[-1])
 
-    def _select(self, kind, build, generic, value, it, reg=0.0, **extra):
+    def _select(self, kind, build, generic, value, it, reg=0.0, warm=None, **extra):
         """The analytic centre of the set ``build()``, from the deepest point of the set
-        (:func:`~replicate.theory.analytic_centre.margin_program`, solved by the route)."""
+        (:func:`~replicate.theory.analytic_centre.margin_program`, solved by the route).
+
+        In a set thinner than the route's feasibility tolerance (about 1e-7) the deepest
+        point is not resolved: the margin program then ends "optimal" with a margin of the
+        order of -1e-8. The previous step's point ``warm`` lies strictly inside the set by
+        construction (the centring optimum keeps ``(1 - SELECT_FRACTION) t*`` of LMI margin);
+        when its slacks factor (exact Cholesky, not a solver tolerance), Newton's method
+        starts there instead (``start`` in the record: ``margin`` or ``warm``). The centre
+        is the same from any interior start; only the number of Newton steps differs
+        (A-QLPV-20)."""
         prog = build()
         start, sinfo, _ = self._run(f"{kind}-start", lambda: margin_program(prog),
                                     lambda: margin_program(generic()), it)
         self.record(it, f"{kind}-start", value, sinfo, margin=float(start[-1]))
+        origin, theta0 = "margin", start[:-1]
         if not start[-1] > 0:
-            raise SynthesisError(f"{self.label} {kind}-step (pass {it}): status 'infeasible':"
-                                 f" the set has no interior point (margin {start[-1]:.3g})")
+            if warm is None or not interior(prog, warm):
+                raise SynthesisError(
+                    f"{self.label} {kind}-step (pass {it}): status 'infeasible': the set has "
+                    f"no interior point (margin {start[-1]:.3g}; the previous step's point "
+                    f"{'is not strictly inside' if warm is not None else 'is not given'})")
+            origin, theta0 = "warm", np.asarray(warm, dtype=float)
         tb = time.perf_counter()
-        theta, info = analytic_centre(prog, start[:-1], reg=reg,
+        theta, info = analytic_centre(prog, theta0, reg=reg, max_iter=WARM_MAX_ITER,
                                       label=f"{self.label} {kind}-step (pass {it})")
+        extra["start"] = origin
         info.extra["assembly_s"] = 0.0
         info.extra["build_time_s"] = time.perf_counter() - tb - info.solve_time_s
         self.infos.append(info)
         self.record(it, kind, value, info, decrement=info.extra["decrement"], **extra)
         return np.stack(prog.matrices(theta))
 
-    def x_select(self, Nc, gamma_c, t_star, it):
+    def x_select(self, Nc, gamma_c, t_star, it, warm=None):
         """Step 1c: the analytic centre of ``{X : LMI(12) + t_s I <= 0 at gamma_c,
         X >= x_min I}``, ``t_s = SELECT_FRACTION t*`` (unique,
         :mod:`~replicate.theory.analytic_centre`); returns Xc."""
@@ -164,7 +183,7 @@ class _Iteration:
             lambda: programs.x_set_program(m, pts, Nc, self.x_min, gamma_c**2, t_s, self.form),
             lambda: programs.x_set_program(m, pts, self.rng.standard_normal(self.shape_N),
                                            self.x_min, gamma_c**2, t_s, self.form),
-            gamma_c, it, margin=t_s)
+            gamma_c, it, warm=warm, margin=t_s)
 
     def n_select(self, Xc, gamma, it):
         """Step 2b: the analytic centre of ``{N : LMI(12) <= -margin I at gamma}`` with X
@@ -175,7 +194,7 @@ class _Iteration:
             lambda: programs.n_set_program(m, pts, Xc, gamma**2, self.margin, self.form),
             lambda: programs.n_set_program(m, pts, _sym(self.rng.standard_normal(Xc.shape)),
                                            gamma**2, self.margin, self.form), gamma, it,
-            reg=N_REG)
+            reg=N_REG, warm=self.n_warm)
 
     def n_step(self, Xc, it):
         """Step 2: min gamma (max mu) over N with X fixed; returns (Nc, gamma)."""
@@ -185,6 +204,7 @@ class _Iteration:
             lambda: programs.n_program(m, pts, _sym(self.rng.standard_normal(Xc.shape)),
                                        self.margin, self.form), it)
         gamma = programs.gamma_of(theta[-1], self.form)
+        self.n_warm = theta[:-1]  # inside the N selection's set at gamma (1 + backoff)
         self.record(it, "N", gamma, info)
         self._finite(gamma, "N", it)
         return np.stack(prog.matrices(theta)), gamma
@@ -285,12 +305,12 @@ def xn_synthesis(
             break
         prev_gamma_x = gamma_x
         gamma_c = gamma_x * (1.0 + backoff)  # step 1b: centring
-        _, t = run.centre_step(Nc, gamma_c, it)
+        theta_c, t = run.centre_step(Nc, gamma_c, it)
         if not t > 0:
             raise SynthesisError(
                 f"{label}: the centring solve found no interior point (margin "
                 f"{t:.3g}) at gamma = {gamma_c:.6g}; settings {settings}")
-        Xc = run.x_select(Nc, gamma_c, t, it)  # step 1c: the unique selection
+        Xc = run.x_select(Nc, gamma_c, t, it, warm=theta_c[:-1])  # step 1c: the selection
         claim = (Xc, Nc, gamma_c)
         if xn_iterations == 0 or model.n_pairs == 0:
             break  # N(rho) needs two scheduled states; with 0 passes N = 0

@@ -42,32 +42,17 @@ def test_rule_takes_the_highest_eligible_score_then_the_literal_text():
 
 SLOWEST_POLE_1_S = {  # the stored designs after the analytic-centre selection (A-QLPV-19)
     ("literal", "AAA"): 0.1276, ("literal", "APA_u"): 0.1981, ("literal", "APA_l"): 0.2525,
-    ("degrees", "APA_u"): 0.9769, ("degrees", "APA_l"): 0.9796,
+    ("degrees", "AAA"): 0.9756, ("degrees", "APA_u"): 0.9769, ("degrees", "APA_l"): 0.9796,
     ("position_degrees", "AAA"): 5.145, ("position_degrees", "APA_u"): 5.355,
     ("position_degrees", "APA_l"): 5.168,
 }
 
 GAMMA = {  # the same designs: gamma (unchanged by the selection step, A-QLPV-19)
-    ("degrees", "APA_u"): 1.8894, ("degrees", "APA_l"): 1.3308,
+    ("degrees", "AAA"): 3.05192, ("degrees", "APA_u"): 1.8894, ("degrees", "APA_l"): 1.3308,
     ("literal", "AAA"): 1.25089, ("literal", "APA_u"): 1.1809, ("literal", "APA_l"): 1.05785,
     ("position_degrees", "AAA"): 2.51825, ("position_degrees", "APA_u"): 1.75911,
     ("position_degrees", "APA_l"): 1.29889,
 }
-
-
-@pytest.mark.slow
-def test_the_degrees_reading_has_no_unique_aaa_design():
-    """A known defect, pinned so that a fix is noticed (A-QLPV-20): the ``degrees`` reading's
-    AAA design stops in the selection step of A-QLPV-19 -- at the backed-off level the set
-    of certificates has no interior point the solver can resolve (deepest margin -3e-8) -- so
-    the readings study has no AAA design of that reading to store."""
-    from replicate.core.errors import SynthesisError
-
-    q = CONFIG["quasi_lpv"]
-    params = {**qr.phase_settings(q, "degrees", "AAA"), "solver": q["solver"],
-              "seed": CONFIG["seed"]}
-    with pytest.raises(SynthesisError, match="select-X-step.*no interior point"):
-        qlpv.design("AAA", params, arm.nominal_parameters(), with_infimum=False)
 
 
 @pytest.mark.slow

@@ -33,6 +33,7 @@ from replicate.arm.faults import FAULT_PHASES
 from replicate.arm.model import ArmParameters
 from replicate.paper.experiments import build_simulation, controller_factory, outcome_record
 from replicate.simulation.batch import Divergence
+from replicate.simulation.outcome import with_outcome_columns
 from replicate.simulation.simulate import Simulation
 from replicate.studies.general_faults.names import GENERAL_RUNS, SCENARIO_BASE
 
@@ -106,4 +107,4 @@ def run_fault(joint: int, scenario: str, controller: str, cfg: dict, gains: dict
     div = Divergence(guard.max_speed, guard.max_error, math.radians(box))
     meta.update(outcome_record(sim, result, cfg["experiments"][SCENARIO_BASE[scenario]], rob,
                                div))
-    return result.frame, meta
+    return with_outcome_columns(result.frame, meta), meta
