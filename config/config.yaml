@@ -347,6 +347,7 @@ verdicts:
   quasi_lpv_readings: null
   lock_rules: null
   markov_readings: null
+  sensitivity_variants: auto            # the fractional axis (A-VER-2): auto, [] or variant names
 
 # A fault in any joint (issue 15; snakemake --cores 2 general_faults, outside the default run;
 # A-GF-1..8). The PD gains (zero) and game-theory weights (APA's) of the new phases PAA_u,

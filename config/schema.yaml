@@ -1320,7 +1320,9 @@ properties:
       The verdicts study (issue 21; `snakemake --cores 2 verdicts`, not part of the default
       run; A-VER-1..6): every claim and reproduced number judged on the first `plants`
       plants of the robustness family under every combination of the quasi-LPV readings,
-      the lock rules and the Markov readings listed here (the full factorial).
+      the lock rules and the Markov readings listed here (the full factorial), and the
+      default combination under each sensitivity variant of sensitivity_variants (a
+      fractional axis, one factor at a time).
     type: object
     additionalProperties: false
     default: {}
@@ -1360,6 +1362,22 @@ properties:
         type: [array, "null"]
         items: {type: string, description: "A reading of markov.readings."}
         default: null
+      sensitivity_variants:
+        description: >
+          The fractional axis (A-VER-2): sensitivity variants (names <choice>__<label> of
+          docs/choices.yaml, among sensitivity.choices), each one extra combination, the
+          default combination with that variant's overrides (one factor at a time, not
+          crossed with the other axes; its designs are the sensitivity study's own). `auto`:
+          every variant that flips a claim on the nominal plant in
+          results/sensitivity/table.parquet when that table exists at DAG-build time (none
+          otherwise); `[]`: no variant; a list: those variants (each known and once, checked
+          by check_config).
+        oneOf:
+          - {type: string, enum: [auto], description: "From the sensitivity table when present."}
+          - type: array
+            description: "Variant names of the sensitivity study."
+            items: {type: string, description: "A variant <choice>__<label>."}
+        default: auto
   l2gain:
     description: >
       The L2-gain check of every design on the simulated arm and of the Markov design on its

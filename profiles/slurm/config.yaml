@@ -71,6 +71,7 @@ set-resources:
   verdicts_plants: {runtime: 5, mem_mb: 2000}
   verdicts_runs: {runtime: 60, mem_mb: 6000}
   verdicts_evaluate: {runtime: 30, mem_mb: 6000}
+  verdicts_evaluate_variant: {runtime: 30, mem_mb: 6000}   # one cell per shard
   verdicts_summary: {runtime: 30, mem_mb: 16000}
   verdicts_plot: {runtime: 10, mem_mb: 4000}
   # the general-fault study (workflow/rules/general_faults.smk, outside the default run;

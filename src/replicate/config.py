@@ -288,19 +288,30 @@ def check_config(cfg: dict, root: str | Path = ".") -> dict:
     _check_markov(cfg, root)
     _check_l2gain(cfg)
     _check_robustness(cfg, root)
-    _check_verdicts(cfg)
+    _check_verdicts(cfg, root)
     _check_reference(cfg, root)
     return cfg
 
 
-def _check_verdicts(cfg: dict) -> None:
+def _check_verdicts(cfg: dict, root: Path) -> None:
     """The grid of the verdicts study (issue 21): known readings and lock rules, no empty
-    axis, plants >= 1 (replicate.studies.verdicts.grid.check_grid, A-VER-2)."""
+    axis, plants >= 1, a listed ``sensitivity_variants`` a list of variants of the
+    sensitivity study (``sensitivity.choices`` of its registry; names only, no key expanded)
+    (replicate.studies.verdicts.grid.check_grid, A-VER-2)."""
     if "verdicts" not in cfg:
         return
     from replicate.studies.verdicts.grid import check_grid
 
-    check_grid(cfg)
+    known = None
+    listed = cfg["verdicts"].get("sensitivity_variants", "auto")
+    if isinstance(listed, list) and listed and "sensitivity" in cfg:
+        from replicate.studies.sensitivity.registry import load_registry
+
+        sens = cfg["sensitivity"]
+        chosen = sens["choices"]
+        known = [f"{c.id}__{label}" for c in load_registry(root / sens["registry"])
+                 if chosen == "all" or c.id in chosen for label in c.labels]
+    check_grid(cfg, known)
 
 
 def _check_robustness(cfg: dict, root: Path) -> None:

@@ -18,6 +18,7 @@ from replicate.arm import faults as F
 from replicate.core import vocabulary as V
 from replicate.cli import command_function
 from replicate.commands.common import key_file_args  # KEY=FILE arguments, shell-quoted
+from replicate.commands import verdicts as VC
 from replicate.commands.verdicts import cell_gains, run_set_gains
 from replicate.config import check_config, validate_config
 from replicate.paper.reference import REFERENCE_FILES
@@ -362,33 +363,70 @@ def qlpv_friction_gains(w):
 # --- the verdicts study (workflow/rules/verdicts.smk) ---------------------------------------
 
 VER = config["verdicts"]
-VER_RUN_SETS = {rs.name: rs for rs in VG.run_sets(config)}
 VER_QLPV = VG.axis_values(config, "reading_quasi_lpv")
-VER_GRID = json.dumps(
-    {"verdicts": VER,
-     "quasi_lpv": {k: config["quasi_lpv"][k] for k in ("reading", "readings")},
-     "markov": {k: config["markov"][k] for k in ("reading", "readings")},
-     "experiments": config["experiments"],
-     "compare": {k: config["compare"][k] for k in ("claim_params", "energy_method")}},
-    sort_keys=True)
+VER_BASE = VG.default_combination(config)
+
+
+def ver_grid(cfg=config):
+    """The slice the evaluation and the summary read (a variant's cell: its configuration)."""
+    return {"verdicts": VER,
+            "quasi_lpv": {k: cfg["quasi_lpv"][k] for k in ("reading", "readings")},
+            "markov": {k: cfg["markov"][k] for k in ("reading", "readings")},
+            "experiments": cfg["experiments"],
+            "compare": {k: cfg["compare"][k] for k in ("claim_params", "energy_method")}}
+
+
+VER_GRID = json.dumps(ver_grid(), sort_keys=True)
+
+
+# The fractional axis (A-VER-2): verdicts.sensitivity_variants, `auto` = the variants that
+# flip a claim in the sensitivity table when it exists now (read at DAG-build time, never
+# made here); each is the default combination with the variant's overrides. Its designs are
+# the sensitivity study's own files (sens_gains: rules sens_*_gains), its run sets one per run
+# the variant changes (VC.changed_runs), the others the default combination's.
+def _ver_variant_names():
+    auto = VER["sensitivity_variants"] == "auto"
+    flips = (VC.table_flip_variants(SENS_TABLE) if auto and os.path.isfile(SENS_TABLE)
+             else None)
+    names, left_out = VG.sensitivity_variants(config, flips, SENS_OVERRIDES)
+    if left_out:  # a stale table, or a grid without the default combination: said, not fatal
+        print(f"verdicts.sensitivity_variants = auto: flip variants of {SENS_TABLE} left out "
+              f"(not variants of sensitivity.choices, or the default combination "
+              f"{VER_BASE.name} is not in the grid): {left_out}", file=sys.stderr)
+    return names
+
+
+_SENS_CHOICE = {v.name: v.choice for v in SENS_VARIANTS}
+VER_VARIANTS = {c.variant: c for c in VG.variant_combinations(
+    config, [(n, _SENS_CHOICE[n]) for n in _ver_variant_names()])}
+"""The variants' combinations, by variant name."""
+
+
+def ver_design_file(variant):
+    """A variant's design files: the sensitivity study's (its own where it changes them)."""
+    return lambda controller, phase: sens_gains(variant, controller, phase)
+
+
+VER_CHANGED = {v: VC.changed_runs(config, sens_config(v), VER_BASE, ver_design_file(v))
+               for v in VER_VARIANTS}
+VER_RUN_SETS = {rs.name: rs for rs in VG.run_sets(config)}
+VER_RUN_SETS.update({rs.name: rs for v, c in VER_VARIANTS.items()
+                     for rs in VG.variant_run_sets(config, c, VER_CHANGED[v])})
 
 
 def ver_run_set_params(w):
     """The slice a run set depends on: its run's experiment, the plant family's I/O and the
-    run set's axes."""
+    run set's axes (a variant's run set: the variant's configuration)."""
     rs = VER_RUN_SETS[w.runset]
-    rob = {k: v for k, v in config["robustness"].items() if k not in ("study", "summary")}
-    return json.dumps(
-        {"run_set": {k: getattr(rs, k) for k in ("experiment", "controller",
-                                                 *VG.AXES)},
-         "experiments": {rs.experiment: config["experiments"][rs.experiment]},
-         "simulation": config["simulation"], "brakes": config["brakes"],
-         "plant": config["plant"], "robustness": rob},
-        sort_keys=True)
+    cfg = sens_config(rs.variant) if rs.variant else config
+    return json.dumps(VG.run_set_slice(cfg, rs), sort_keys=True)
 
 
 def ver_run_set_gains(w):
-    return run_set_gains(config, VER_RUN_SETS[w.runset])
+    rs = VER_RUN_SETS[w.runset]
+    if rs.variant:
+        return VC.variant_run_gains(rs.experiment, rs.controller, ver_design_file(rs.variant))
+    return run_set_gains(config, rs)
 
 
 def ver_reading_runs(reading):
@@ -402,3 +440,22 @@ def ver_reading_gains(reading):
     files = {f for c in VG.combinations(config) if c.reading_quasi_lpv == reading
              for f in cell_gains(config, c).values()}
     return sorted(files)
+
+
+def ver_variant_runs(variant):
+    """The run sets of a variant's cell (its own and the default combination's)."""
+    sets = VG.cell_run_sets(config, VER_VARIANTS[variant], VER_CHANGED[variant])
+    return [rs.name for rs in sets.values()]
+
+
+def ver_variant_gains(variant):
+    """``{gains path of the vocabulary: file}`` of a variant's cell."""
+    return VC.variant_cell_gains(ver_design_file(variant))
+
+
+def ver_variant_params(variant):
+    """The evaluation slice of a variant's cell: the variant's configuration, the cell."""
+    c = VER_VARIANTS[variant]
+    cell = {**{k: getattr(c, k) for k in (*VG.AXES, "variant", "choice")},
+            "changed": [f"{e}/{k}" for e, k in VER_CHANGED[variant]]}
+    return json.dumps({**ver_grid(sens_config(variant)), "cell": cell}, sort_keys=True)

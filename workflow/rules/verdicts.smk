@@ -9,6 +9,11 @@
 # cells of one quasi-LPV reading from them on one shard of verdicts.shard_size plants;
 # verdicts_summary and verdicts_plot write the table, the robust verdicts, the report
 # section (appended by the next default run: optional_sections) and the heat map.
+# The fractional axis (A-VER-2, verdicts.sensitivity_variants): each sensitivity variant that
+# flips a claim (auto: from results/sensitivity/table.parquet when it exists at DAG-build
+# time) is one more cell, the default combination with the variant's overrides; its designs
+# are the sensitivity study's own outputs (sens_*_gains), its run sets one verdicts_runs job
+# per run it changes, and verdicts_evaluate_variant evaluates its cell per shard.
 # The helpers (VER_*, ver_*) are in common.smk.
 
 
@@ -94,10 +99,45 @@ rule verdicts_evaluate:
         "--numbers {output.numbers:q} > {log:q} 2>&1"
 
 
+rule verdicts_evaluate_variant:
+    input:
+        metrics=lambda w: [VG.runset_path(n, "metrics") for n in ver_variant_runs(w.variant)],
+        trajectories=lambda w: [VG.runset_path(n, "trajectories")
+                                for n in ver_variant_runs(w.variant)],
+        gains=lambda w: sorted(set(ver_variant_gains(w.variant).values())),
+        reference=reference("claims.csv"),
+        code=code("verdicts-evaluate"),
+    output:
+        claims=VG.variant_cell_path("{variant}", "{shard}", "claims"),
+        numbers=VG.variant_cell_path("{variant}", "{shard}", "numbers"),
+    params:
+        cfg=lambda w: ver_variant_params(w.variant),
+        runs=lambda w: key_file_args(
+            (n, f"{VG.runset_path(n, 'metrics')},{VG.runset_path(n, 'trajectories')}")
+            for n in ver_variant_runs(w.variant)),
+        cell_gains=lambda w: key_file_args(ver_variant_gains(w.variant).items()),
+    log:
+        "logs/verdicts/evaluate/variants/{variant}/{shard}.log",
+    wildcard_constraints:
+        variant="|".join(re.escape(v) for v in VER_VARIANTS) or "(?!)",
+        shard=V.wildcard(VG.shards(VER)),
+    conda:
+        "../envs/replicate.yaml"
+    shell:
+        "python -m replicate verdicts-evaluate --params {params.cfg:q} "
+        "--variant {wildcards.variant} --shard {wildcards.shard} --runs {params.runs} "
+        "--gains {input.gains:q} --cell-gains {params.cell_gains} "
+        "--reference {input.reference:q} --claims {output.claims:q} "
+        "--numbers {output.numbers:q} > {log:q} 2>&1"
+
+
 rule verdicts_summary:
     input:
-        claims=[VG.cell_path(r, k, "claims") for r in VER_QLPV for k in VG.shards(VER)],
-        numbers=[VG.cell_path(r, k, "numbers") for r in VER_QLPV for k in VG.shards(VER)],
+        claims=[VG.cell_path(r, k, "claims") for r in VER_QLPV for k in VG.shards(VER)]
+        + [VG.variant_cell_path(v, k, "claims") for v in VER_VARIANTS for k in VG.shards(VER)],
+        numbers=[VG.cell_path(r, k, "numbers") for r in VER_QLPV for k in VG.shards(VER)]
+        + [VG.variant_cell_path(v, k, "numbers") for v in VER_VARIANTS
+           for k in VG.shards(VER)],
         reference=reference("claims.csv", "table4_energy.csv", "disturbance_ratio.csv"),
         code=code("verdicts-summary"),
     output:
@@ -109,7 +149,8 @@ rule verdicts_summary:
         section=VG.SECTION,
     params:
         cfg=json.dumps({**json.loads(VER_GRID),
-                        "robustness": {"summary": config["robustness"]["summary"]}},
+                        "robustness": {"summary": config["robustness"]["summary"]},
+                        "variants": [[v, c.choice] for v, c in VER_VARIANTS.items()]},
                        sort_keys=True),
         # read when present (the sensitivity study is its own target), never made here
         sensitivity=lambda w: (f"--sensitivity {shlex.quote(SENS_TABLE)}"

@@ -13,7 +13,19 @@ so the composition lives here, the layer above them):
 * :func:`evaluate_cell` - one combination's plants assembled from its run sets, every claim
   and number evaluated with the robustness study's rows
   (:func:`replicate.studies.robustness.shard.claim_rows`, ``number_rows``): a claim with an
-  input run that did not complete is ``not evaluated``, counted apart (A-LOCK-8).
+  input run that did not complete is ``not evaluated``, counted apart (A-LOCK-8);
+* the fractional axis of the sensitivity variants (A-VER-2): :func:`variant_config` (the
+  sensitivity study's :func:`replicate.studies.sensitivity.registry.apply` of a variant's
+  overrides), :func:`variant_run_gains` and :func:`variant_cell_gains` (the variant's
+  designs, the files of the sensitivity study's own design rules, given by the workflow's
+  ``design_file``), :func:`changed_runs` (the runs a variant changes: its own run sets) and
+  :func:`table_flip_variants` (the flip list of the sensitivity table).
+
+Examples
+--------
+>>> cfg = {"a": {"b": 1}}
+>>> variant_config(cfg, {"a.b": 2}), cfg
+({'a': {'b': 2}}, {'a': {'b': 1}})
 """
 
 from __future__ import annotations
@@ -24,7 +36,8 @@ from replicate.commands.common import existing_file, json_arg, key_files, parser
 from replicate.core import vocabulary as V
 
 __all__ = ["plants", "runs", "evaluate", "summary", "plot", "run_set_gains", "cell_gains",
-           "gains_matrices", "simulate_run_set", "evaluate_cell"]
+           "gains_matrices", "simulate_run_set", "evaluate_cell", "variant_config",
+           "variant_run_gains", "variant_cell_gains", "changed_runs", "table_flip_variants"]
 
 
 def _qlpv_gains(cfg: dict, reading: str, phase: str) -> str:
@@ -68,6 +81,62 @@ def cell_gains(cfg: dict, comb) -> dict[str, str]:
     return out
 
 
+def variant_config(cfg: dict, overrides: dict) -> dict:
+    """A sensitivity variant's configuration: ``cfg`` with its overrides (the sensitivity
+    study's own :func:`~replicate.studies.sensitivity.registry.apply`)."""
+    from replicate.studies.sensitivity.registry import apply
+
+    return apply(cfg, overrides)
+
+
+def _designs() -> list[tuple[str, str | None]]:
+    return ([(c, p) for c in V.PHASE_GAINS for p in V.PHASES]
+            + [(c, None) for c in V.CONTROLLERS if c not in V.PHASE_GAINS])
+
+
+def variant_run_gains(experiment: str, controller: str, design_file) -> dict[str, str]:
+    """``{phase or 'markov': gains file}`` of a run under a variant: ``design_file(controller,
+    phase)`` (phase None for the Markov design) is the variant's design (the workflow's
+    ``sens_gains``: the sensitivity study's own file where the variant changes the design,
+    the default one otherwise)."""
+    return {k: design_file(controller, None if k == "markov" else k)
+            for k in V.run_gains(experiment, controller)}
+
+
+def variant_cell_gains(design_file) -> dict[str, str]:
+    """``{gains path of the vocabulary: file}`` of a variant's cell (its designs)."""
+    return {V.gains_path(c, p): design_file(c, p) for c, p in _designs()}
+
+
+def changed_runs(cfg: dict, variant_cfg: dict, comb, design_file) -> list[tuple[str, str]]:
+    """The runs ``(experiment, controller)`` of the default-axes cell ``comb`` that a
+    variant changes: its slice (:func:`~replicate.studies.verdicts.grid.run_set_slice`) or one
+    of its designs differs from the default's. Each is one run set of the variant's own."""
+    from replicate.studies.verdicts.grid import cell_run_sets, run_set_slice
+
+    out = []
+    for (e, c), rs in cell_run_sets(cfg, comb).items():
+        a, b = run_set_slice(cfg, rs), run_set_slice(variant_cfg, rs)
+        a.pop("run_set")
+        b.pop("run_set")
+        if a != b or variant_run_gains(e, c, design_file) != run_set_gains(cfg, rs):
+            out.append((e, c))
+    return out
+
+
+def table_flip_variants(path: str) -> list[tuple[str, str]]:
+    """``(choice, variant)`` of every variant that flips a claim on the nominal plant in the
+    sensitivity table at ``path``
+    (:func:`~replicate.studies.verdicts.grid.flip_variants`; pyarrow only)."""
+    import pyarrow.parquet as pq
+
+    from replicate.studies.verdicts.grid import flip_variants
+
+    cols = ["choice", "variant", "quantity", "value", "default_value"]
+    return flip_variants(pq.read_table(existing_file(path, "sensitivity table"),
+                                       columns=cols).to_pylist())
+
+
 def simulate_run_set(cfg: dict, rs, gains: dict[str, str], arm, plants, *,
                      boundary_deg: float, engine: str | None = None):
     """Simulate run set ``rs`` on every plant of ``plants``; return ``(metrics,
@@ -80,7 +149,8 @@ def simulate_run_set(cfg: dict, rs, gains: dict[str, str], arm, plants, *,
     from replicate.studies.robustness.shard import markov_modes
     from replicate.studies.verdicts.grid import apply_lock_rule
 
-    run_cfg = apply_lock_rule(cfg, rs.lock_rule)
+    # a variant's run set runs under the variant's slice as given (its lock rule included)
+    run_cfg = cfg if rs.variant else apply_lock_rule(cfg, rs.lock_rule)
     metrics, res = run_batch(rs.experiment, rs.controller, run_cfg, gains, arm, plants,
                              record="full", engine=engine)
     frames = []
@@ -239,20 +309,43 @@ def runs(argv: list[str]) -> int:
     return 0
 
 
+def _cells(cfg: dict, args) -> list[tuple]:
+    """``(combination, run sets, {vocabulary path: gains file})`` of the job's cells."""
+    from replicate.studies.verdicts.grid import Combination, cell_run_sets, combinations
+
+    if args.variant is None:
+        return [(c, cell_run_sets(cfg, c), cell_gains(cfg, c)) for c in combinations(cfg)
+                if c.reading_quasi_lpv == args.reading]
+    cell = cfg["cell"]
+    comb = Combination(**{k: cell[k] for k in ("reading_quasi_lpv", "lock_rule",
+                                               "reading_markov", "variant", "choice")})
+    if comb.variant != args.variant:
+        raise ValueError(f"--variant {args.variant!r}: --params is the cell of "
+                         f"{comb.variant!r}")
+    changed = {tuple(r.split("/")) for r in cell["changed"]}
+    return [(comb, cell_run_sets(cfg, comb, changed),
+             key_files(args.cell_gains, "--cell-gains", "PATH"))]
+
+
 def evaluate(argv: list[str]) -> int:
-    """``verdicts-evaluate --params JSON --reading R --shard I-of-K --runs
-    RUNSET=METRICS,TRAJECTORIES... --gains FILE... --reference CSV... --claims OUT --numbers
-    OUT``: every claim and number on the plants of evaluation shard ``I-of-K``
-    (``verdicts.shard_size`` plants) of the combinations with quasi-LPV reading ``R`` (``--params``:
-    ``verdicts``, the readings of ``quasi_lpv`` and ``markov``, ``experiments``,
-    ``compare``)."""
+    """``verdicts-evaluate --params JSON (--reading R | --variant V --cell-gains PATH=FILE...)
+    --shard I-of-K --runs RUNSET=METRICS,TRAJECTORIES... --gains FILE... --reference CSV...
+    --claims OUT --numbers OUT``: every claim and number on the plants of evaluation shard
+    ``I-of-K`` (``verdicts.shard_size`` plants) of the combinations with quasi-LPV reading
+    ``R``, or of the cell of sensitivity variant ``V`` (``--params``: ``verdicts``, the
+    readings of ``quasi_lpv`` and ``markov``, ``experiments``, ``compare`` -- the variant's
+    configuration for ``--variant``, with ``cell``: its axes, variant, choice and the runs it
+    changes; ``--cell-gains``: the variant's designs under the vocabulary's paths)."""
     from replicate.paper.claims import load_claims
     from replicate.paper.reference import reference_folder
-    from replicate.studies.verdicts.grid import cell_run_sets, combinations, shard_plants
+    from replicate.studies.verdicts.grid import shard_plants
 
     ap = parser("verdicts-evaluate", evaluate.__doc__)
     ap.add_argument("--params", required=True)
-    ap.add_argument("--reading", required=True)
+    which = ap.add_mutually_exclusive_group(required=True)
+    which.add_argument("--reading")
+    which.add_argument("--variant")
+    ap.add_argument("--cell-gains", nargs="+", default=None, metavar="PATH=FILE")
     ap.add_argument("--shard", required=True, help="i-of-k (verdicts.shard_size plants)")
     ap.add_argument("--runs", nargs="+", required=True, metavar="RUNSET=METRICS,TRAJECTORIES")
     ap.add_argument("--gains", nargs="+", required=True)
@@ -269,8 +362,9 @@ def evaluate(argv: list[str]) -> int:
     first, stop = shard_plants(cfg["verdicts"], args.shard)
     cache: dict = {}
     c_parts, n_parts = [], []
-    for comb in [c for c in combinations(cfg) if c.reading_quasi_lpv == args.reading]:
-        sets = cell_run_sets(cfg, comb)
+    if args.variant is not None and not args.cell_gains:
+        raise ValueError("--variant needs --cell-gains (the variant's designs)")
+    for comb, sets, cell_files in _cells(cfg, args):
         missing = sorted({rs.name for rs in sets.values()} - set(files))
         if missing:
             raise ValueError(f"--runs: no files of the run sets {missing}")
@@ -278,7 +372,7 @@ def evaluate(argv: list[str]) -> int:
             if rs.name not in cache:
                 m, t = files[rs.name]
                 cache[rs.name] = (_read_plants(m, first, stop), _read_plants(t, first, stop))
-        gains = gains_matrices(cell_gains(cfg, comb))
+        gains = gains_matrices(cell_files)
         c, n = evaluate_cell(comb, {k: cache[rs.name] for k, rs in sets.items()}, gains,
                              claims, cfg["compare"], cfg["experiments"])
         c_parts.append(c)
@@ -287,7 +381,8 @@ def evaluate(argv: list[str]) -> int:
         raise ValueError(f"--reading {args.reading!r}: no combination of the grid has it")
     _write(args.claims, pd.concat(c_parts, ignore_index=True))
     _write(args.numbers, pd.concat(n_parts, ignore_index=True))
-    print(f"verdicts-evaluate {args.reading} {args.shard}: {len(c_parts)} combinations, "
+    print(f"verdicts-evaluate {args.reading or args.variant} {args.shard}: "
+          f"{len(c_parts)} combinations, "
           f"plants {first}..{stop - 1}")
     return 0
 
@@ -302,19 +397,38 @@ def _paper_numbers(refdir) -> dict[str, float]:
     return out
 
 
+def _check_cells(pc, combos, n: int) -> None:
+    """The plant rows of every combination (grid and variants), each of its ``n`` plants
+    once."""
+    got = set(pc["combination"])
+    if got != {c.name for c in combos}:
+        raise ValueError(f"--claims-in: combinations {sorted(got)}; the grid has "
+                         f"{sorted(c.name for c in combos)}")
+    if pc.duplicated(["combination", "plant", "claim"]).any() or set(
+            pc.groupby("combination")["plant"].nunique()) != {n}:
+        raise ValueError(f"--claims-in: each combination needs its {n} plants exactly once "
+                         "(one file per evaluation shard)")
+
+
 def summary(argv: list[str]) -> int:
     """``verdicts-summary --params JSON --claims-in FILE... --numbers-in FILE...
     --reference CSV... [--sensitivity PARQUET] [--figure PNG] --table OUT --plant-claims OUT
     --plant-numbers OUT --csv OUT --md OUT --section OUT``: the table, the robust verdicts
-    and the report section (``--params``: as ``verdicts-evaluate`` and
-    ``robustness.summary``; ``--sensitivity``: the sensitivity table when present)."""
+    and the report section (``--params``: as ``verdicts-evaluate``, ``robustness.summary``
+    and ``variants``: ``[variant, choice]`` of the fractional axis; ``--sensitivity``: the
+    sensitivity table when present)."""
     import pandas as pd
 
     from replicate.paper.claims import load_claims
     from replicate.paper.reference import reference_folder
     from replicate.studies.verdicts import report as R
     from replicate.studies.verdicts.cells import claim_table
-    from replicate.studies.verdicts.grid import AXES, axis_values, combinations
+    from replicate.studies.verdicts.grid import (
+        AXES,
+        axis_values,
+        combinations,
+        variant_combinations,
+    )
     from replicate.studies.verdicts.verdict import claim_verdicts, number_verdicts
 
     ap = parser("verdicts-summary", summary.__doc__)
@@ -329,19 +443,11 @@ def summary(argv: list[str]) -> int:
     args = ap.parse_args(argv)
     cfg = json_arg(args.params, "--params")
     refdir = reference_folder(args.reference)
-    combos = combinations(cfg)
+    combos = combinations(cfg) + variant_combinations(cfg, map(tuple, cfg.get("variants", [])))
     conf = float(cfg["robustness"]["summary"]["confidence"])
     pc = pd.concat([_read(p) for p in args.claims_in], ignore_index=True)
     pn = pd.concat([_read(p) for p in args.numbers_in], ignore_index=True)
-    got = set(pc["combination"])
-    if got != {c.name for c in combos}:
-        raise ValueError(f"--claims-in: combinations {sorted(got)}; the grid has "
-                         f"{sorted(c.name for c in combos)}")
-    n = int(cfg["verdicts"]["plants"])
-    if pc.duplicated(["combination", "plant", "claim"]).any() or set(
-            pc.groupby("combination")["plant"].nunique()) != {n}:
-        raise ValueError(f"--claims-in: each combination needs its {n} plants exactly once "
-                         "(one file per evaluation shard)")
+    _check_cells(pc, combos, int(cfg["verdicts"]["plants"]))
     table = claim_table(pc, combos, conf)
     cv = claim_verdicts(table, conf)
     nv = number_verdicts(pn, combos, _paper_numbers(refdir),
@@ -356,7 +462,8 @@ def summary(argv: list[str]) -> int:
     _text(args.md, R.summary_markdown(cv, nv, quotes))
     axes = {a: axis_values(cfg, a) for a in AXES}
     _text(args.section, R.section(table, cv, nv, claims, plants=int(cfg["verdicts"]["plants"]),
-                                  axes=axes, flips=flips, figure=args.figure))
+                                  axes=axes, flips=flips, figure=args.figure,
+                                  variants=[c.variant for c in combos if c.variant]))
     print(f"verdicts-summary: {len(combos)} combinations, {len(cv)} claims")
     return 0
 

@@ -199,3 +199,68 @@ def test_evaluation_shards_give_the_rows_of_one_job(grid, batch_gains, tmp_path,
     want = (pd.concat([cells[c.name][0] for c in G.combinations(CFG)])
             .sort_values(["combination", "plant"], kind="stable").reset_index(drop=True))
     pd.testing.assert_frame_equal(got[0][want.columns], want)
+
+
+def test_a_variant_cell_is_evaluated_under_its_configuration(grid, batch_gains,  # noqa: F811
+                                                             tmp_path, monkeypatch):
+    """The cell of a claim-parameter variant (it changes no run: it reads the default
+    combination's run sets) through verdicts-evaluate --variant and verdicts-summary: its row
+    of the table carries the variant, its claims the variant's parameters (A-VER-2)."""
+    _, sets, cells = grid
+    monkeypatch.chdir(tmp_path)
+    overrides = {"compare.claim_params.C-VIA-1.band_deg": 0.25}
+    vcfg = cmd.variant_config(CFG, overrides)
+    base = G.default_combination(CFG)
+    comb = G.variant_combinations(CFG, [("claim_VIA1_band__0.25", "claim_VIA1_band")])[0]
+    runs = []
+    for (e, c), rs in G.cell_run_sets(CFG, comb, ()).items():
+        m, t = sets[rs.name]
+        files = [tmp_path / f"{e}_{c}.{k}.parquet" for k in ("m", "t")]
+        m.to_parquet(files[0])
+        t.to_parquet(files[1])
+        runs.append(f"{rs.name}={files[0]},{files[1]}")
+    cell = {**{k: getattr(comb, k) for k in (*G.AXES, "variant", "choice")}, "changed": []}
+    compare = {k: vcfg["compare"][k] for k in ("claim_params", "energy_method")}
+    params = {**{k: vcfg[k] for k in ("verdicts", "quasi_lpv", "markov", "experiments")},
+              "compare": compare, "cell": cell}
+    out = [str(tmp_path / f"v.{k}.parquet") for k in ("c", "n")]
+    gains = [f"{p}={batch_gains[p]}" for p in all_gains()]
+    assert cmd.evaluate(["--params", json.dumps(params), "--variant", comb.variant,
+                         "--shard", "1-of-1", "--runs", *runs, "--gains", *batch_gains.values(),
+                         "--cell-gains", *gains, "--reference",
+                         str(REFERENCE_DIR / "claims.csv"), "--claims", out[0],
+                         "--numbers", out[1]]) == 0
+    got = pd.read_parquet(out[0])
+    assert set(got["combination"]) == {f"{base.name}+claim_VIA1_band__0.25"}
+    want, _ = evaluate_cell(comb, {k: sets[rs.name] for k, rs in G.cell_run_sets(
+        CFG, base).items()}, gains_matrices({p: batch_gains[p] for p in all_gains()}), CLAIMS,
+        compare, CFG["experiments"])
+    pd.testing.assert_frame_equal(got, want)
+    default = cells[base.name][0]
+    other = ~got["claim"].eq("C-VIA-1").to_numpy()
+    assert got["verdict"].to_numpy()[other].tolist() == default["verdict"].to_numpy()[
+        other].tolist()  # only C-VIA-1 reads the band
+    # the summary: the grid's two cells and the variant's, the variant as its column
+    files = {}
+    for kind, k in (("claims", 0), ("numbers", 1)):
+        files[kind] = str(tmp_path / f"{kind}.parquet")
+        pd.concat([cells[c.name][k] for c in G.combinations(CFG)]).to_parquet(files[kind])
+    s_params = {**{k: CFG[k] for k in ("verdicts", "quasi_lpv", "markov", "experiments")},
+                "compare": COMPARE, "robustness": {"summary": CFG["robustness"]["summary"]},
+                "variants": [[comb.variant, comb.choice]]}
+    res = {k: str(tmp_path / f"s_{k}") for k in ("table", "plant-claims", "plant-numbers",
+                                                 "csv", "md", "section")}
+    argv = ["--params", json.dumps(s_params), "--claims-in", files["claims"], out[0],
+            "--numbers-in", files["numbers"], out[1],
+            "--reference", str(REFERENCE_DIR / "claims.csv")]
+    assert cmd.summary(argv + [x for k, v in res.items() for x in (f"--{k}", v)]) == 0
+    table = pd.read_parquet(res["table"])
+    assert list(table.columns[:11]) == list(TABLE_COLUMNS[:11])
+    assert len(table) == len(CLAIMS) * 3
+    rows = table[table["variant"] != ""]
+    assert set(rows["combination"]) == {comb.name} and set(rows["choice"]) == {
+        "claim_VIA1_band"}
+    assert (rows[list(G.AXES)] == [getattr(base, a) for a in G.AXES]).all().all()
+    assert set(table.loc[table["variant"] == "", "combination"]) == {
+        c.name for c in G.combinations(CFG)}
+    assert "1 sensitivity variant (claim_VIA1_band__0.25)" in open(res["section"]).read()

@@ -10,6 +10,8 @@ Examples
 --------
 >>> TABLE_COLUMNS[:5]
 ('claim', 'combination', 'reading_quasi_lpv', 'lock_rule', 'reading_markov')
+>>> TABLE_COLUMNS[-2:]
+('variant', 'choice')
 """
 
 from __future__ import annotations
@@ -22,8 +24,9 @@ from replicate.studies.verdicts.verdict import wilson
 __all__ = ["TABLE_COLUMNS", "PLANT_CLAIM_COLUMNS", "PLANT_NUMBER_COLUMNS", "claim_table"]
 
 TABLE_COLUMNS = ("claim", "combination", *AXES, "plants", "completed", "holds", "fraction",
-                 "ci_low", "ci_high", "not_completed")
-"""Columns of ``results/verdicts/table.parquet`` (the contract's eleven, then more)."""
+                 "ci_low", "ci_high", "not_completed", "variant", "choice")
+"""Columns of ``results/verdicts/table.parquet`` (the contract's eleven, then more:
+``variant`` and its ``choice``, ``""`` for a cell of the full factorial, A-VER-2)."""
 PLANT_CLAIM_COLUMNS = ("combination", "plant", "claim", "verdict", "value_1", "value_2",
                        "value_3", "problem")
 PLANT_NUMBER_COLUMNS = ("combination", "plant", "id", "run", "value")
@@ -43,7 +46,7 @@ def claim_table(plant_claims, combos: list[Combination], confidence: float = 0.9
         lo, hi = wilson(k, n, confidence)
         comb = by_name[name]
         rows.append((claim, name, *(getattr(comb, a) for a in AXES), len(g), n, k,
-                     k / n if n else math.nan, lo, hi, len(g) - n))
+                     k / n if n else math.nan, lo, hi, len(g) - n, comb.variant, comb.choice))
     out = pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
     order = {c.name: i for i, c in enumerate(combos)}
     claim_order = {c: i for i, c in enumerate(dict.fromkeys(plant_claims["claim"]))}

@@ -17,6 +17,14 @@ assembled from the run sets of its combination (:func:`cell_run_sets`). The full
 costs ``(1 + R) (1 + 3 L) + L M`` batched runs per plant (R quasi-LPV readings, L lock
 rules, M Markov readings; three locked experiments per controller) instead of ``9 R L M``.
 
+The fourth axis is a **fractional** one (A-VER-2): each variant of ``docs/choices.yaml``
+listed by ``verdicts.sensitivity_variants`` (``auto``: every variant that flips a claim on
+the nominal plant in the sensitivity table, :func:`flip_variants`) adds one combination, the
+default combination with that variant's configuration overrides (one factor at a time,
+named ``<default combination>+<variant>``, :func:`variant_combinations`). Such a cell takes
+the default combination's run set of every run the variant leaves unchanged, and a run set
+of its own (:attr:`RunSet.variant`) for each run it changes (:func:`cell_run_sets`).
+
 Standard library only: :func:`check_grid` runs inside :func:`replicate.config.check_config`
 before any job, and the workflow imports this module at DAG-build time.
 
@@ -34,19 +42,28 @@ Examples
 >>> sorted(r.name for r in run_sets(cfg) if r.experiment == "underactuated")
 ['underactuated/game_theory/tolerance', 'underactuated/quasi_lpv/degrees+tolerance', \
 'underactuated/quasi_lpv/literal+tolerance']
+>>> v = variant_combinations(cfg, [("k__5", "k")])[0]
+>>> v.name, v.lock_rule, v.variant, v.choice
+('literal+tolerance+paper+k__5', 'tolerance', 'k__5', 'k')
+>>> cell_run_sets(cfg, v, {("underactuated", "game_theory")})[
+...     ("underactuated", "game_theory")].name
+'underactuated/game_theory/tolerance+k__5'
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 from dataclasses import dataclass
 
 from replicate.core import vocabulary as V
 from replicate.core.errors import ConfigError
 
-__all__ = ["AXES", "AXIS_CONFIG", "VERDICTS_DIR", "Combination", "RunSet", "axis_values",
-           "combinations", "default_combination", "run_set", "run_sets", "cell_run_sets",
+__all__ = ["AXES", "AXIS_CONFIG", "VARIANTS_KEY", "VERDICTS_DIR", "Combination", "RunSet",
+           "axis_values", "combinations", "default_combination", "run_set", "run_sets",
+           "cell_run_sets", "flip_variants", "sensitivity_variants", "check_variant_names",
+           "variant_combinations", "variant_run_sets", "run_set_slice", "variant_cell_path",
            "lock_experiments", "apply_lock_rule", "check_grid", "runset_path", "plants_path",
            "shards", "shard_plants", "cell_path",
            "TABLE", "PLANT_CLAIMS", "PLANT_NUMBERS", "SUMMARY", "SECTION", "FIGURE"]
@@ -58,6 +75,9 @@ AXIS_CONFIG = {"reading_quasi_lpv": "verdicts.quasi_lpv_readings",
                "lock_rule": "verdicts.lock_rules",
                "reading_markov": "verdicts.markov_readings"}
 """The configuration key of each axis."""
+
+VARIANTS_KEY = "verdicts.sensitivity_variants"
+"""The configuration key of the fractional axis: ``auto`` or a list of variant names."""
 
 VERDICTS_DIR = "results/verdicts"
 TABLE = f"{VERDICTS_DIR}/table.parquet"
@@ -78,16 +98,20 @@ def plants_path() -> str:
 
 @dataclass(frozen=True)
 class Combination:
-    """One cell of the grid."""
+    """One cell of the grid; ``variant`` (of ``choice``): a sensitivity variant's overrides
+    on top of the axes (the fractional axis; ``""``: a cell of the full factorial)."""
 
     reading_quasi_lpv: str
     lock_rule: str
     reading_markov: str
+    variant: str = ""
+    choice: str = ""
 
     @property
     def name(self) -> str:
-        """``<quasi-LPV reading>+<lock rule>+<Markov reading>``."""
-        return "+".join(getattr(self, a) for a in AXES)
+        """``<quasi-LPV reading>+<lock rule>+<Markov reading>[+<variant>]``."""
+        return "+".join([*(getattr(self, a) for a in AXES), *([self.variant] if self.variant
+                                                              else [])])
 
 
 @dataclass(frozen=True)
@@ -99,10 +123,13 @@ class RunSet:
     reading_quasi_lpv: str | None = None
     lock_rule: str | None = None
     reading_markov: str | None = None
+    variant: str | None = None
+    """A sensitivity variant: the run under that variant's configuration (its slice,
+    :func:`run_set_slice`, is the variant's, lock rule included), on its designs."""
 
     @property
     def setting(self) -> str:
-        parts = [getattr(self, a) for a in AXES if getattr(self, a) is not None]
+        parts = [getattr(self, a) for a in (*AXES, "variant") if getattr(self, a) is not None]
         return "+".join(parts) if parts else "nominal"
 
     @property
@@ -174,9 +201,17 @@ def run_set(cfg: dict, experiment: str, controller: str, comb: Combination) -> R
     return RunSet(experiment, controller, None, lock, comb.reading_markov)  # Markovian
 
 
-def cell_run_sets(cfg: dict, comb: Combination) -> dict[tuple[str, str], RunSet]:
-    """``{(experiment, controller): run set}`` of one cell."""
-    return {(e, c): run_set(cfg, e, c, comb) for e, c in V.RUNS}
+def cell_run_sets(cfg: dict, comb: Combination, changed=()) -> dict[tuple[str, str], RunSet]:
+    """``{(experiment, controller): run set}`` of one cell. In a variant's cell
+    (``comb.variant``) the runs of ``changed`` (the runs the variant changes) are the
+    variant's own run sets, the others the run sets of the same axes without it."""
+    out = {}
+    for e, c in V.RUNS:
+        rs = run_set(cfg, e, c, comb)
+        if comb.variant and (e, c) in set(changed):
+            rs = dataclasses.replace(rs, variant=comb.variant)
+        out[(e, c)] = rs
+    return out
 
 
 def run_sets(cfg: dict) -> list[RunSet]:
@@ -186,6 +221,120 @@ def run_sets(cfg: dict) -> list[RunSet]:
         for rs in cell_run_sets(cfg, comb).values():
             seen.setdefault(rs.name, rs)
     return list(seen.values())
+
+
+def run_set_slice(cfg: dict, rs: RunSet) -> dict:
+    """The configuration slice a run set's job depends on (its ``--params``): the run set,
+    its experiment, the plant family's I/O and the simulation sections of ``cfg`` (for a
+    variant's run set, ``cfg`` is the variant's configuration).
+
+    >>> cfg = {"experiments": {"e": {"t_end_s": 1.0}}, "simulation": {}, "brakes": {},
+    ...        "plant": {}, "robustness": {"study": {}, "summary": {}, "divergence": {}}}
+    >>> sorted(run_set_slice(cfg, RunSet("e", "c"))["robustness"])
+    ['divergence']
+    """
+    rob = {k: v for k, v in cfg["robustness"].items() if k not in ("study", "summary")}
+    keys = ("experiment", "controller", *AXES, *(("variant",) if rs.variant else ()))
+    return {"run_set": {k: getattr(rs, k) for k in keys},
+            "experiments": {rs.experiment: cfg["experiments"][rs.experiment]},
+            "simulation": cfg["simulation"], "brakes": cfg["brakes"], "plant": cfg["plant"],
+            "robustness": rob}
+
+
+# --- the fractional axis: the sensitivity variants that flip a claim (A-VER-2) -------------
+def flip_variants(rows) -> list[tuple[str, str]]:
+    """``(choice, variant)`` of every variant whose verdict of some claim (a quantity
+    ``C-...``) differs from the default's, both evaluated (values 1/0; NaN: not evaluated),
+    in the rows (mappings) of a sensitivity table; sorted.
+
+    >>> nan = float("nan")
+    >>> flip_variants([
+    ...     {"choice": "a", "variant": "a__1", "quantity": "C-1", "value": 0.0,
+    ...      "default_value": 1.0},
+    ...     {"choice": "a", "variant": "a__2", "quantity": "C-1", "value": nan,
+    ...      "default_value": 1.0},
+    ...     {"choice": "b", "variant": "b__1", "quantity": "T4-x", "value": 2.0,
+    ...      "default_value": 1.0}])
+    [('a', 'a__1')]
+    """
+    out = set()
+    for r in rows:
+        v, d = r["value"], r["default_value"]
+        if not str(r["quantity"]).startswith("C-") or v is None or d is None:
+            continue
+        if v == v and d == d and v != d:  # both evaluated (not NaN) and different
+            out.add((str(r["choice"]), str(r["variant"])))
+    return sorted(out)
+
+
+def sensitivity_variants(cfg: dict, flips: list[tuple[str, str]] | None,
+                         known=None) -> tuple[list[str], list[str]]:
+    """``(names, left out)``: the variant names of the fractional axis and, under ``auto``,
+    the flip variants left out. ``verdicts.sensitivity_variants`` when a list (each name
+    known, ``ConfigError`` otherwise: :func:`check_variant_names`), else (``auto``) the
+    variants of ``flips`` (:func:`flip_variants` of the sensitivity table; None: no table, no
+    variant) that ``known`` (the sensitivity study's variant names; None: all) has, and none
+    when the default combination is not in the grid: a stale or mismatched table never stops
+    a run, it only leaves variants out (the workflow says which).
+
+    >>> sensitivity_variants({"verdicts": {"sensitivity_variants": "auto"}}, None)
+    ([], [])
+    >>> cfg = {"verdicts": {"sensitivity_variants": "auto", "quasi_lpv_readings": None,
+    ...                     "lock_rules": None, "markov_readings": None},
+    ...        "quasi_lpv": {"reading": "x", "readings": {"x": {}}},
+    ...        "markov": {"reading": "p", "readings": {"p": {}}},
+    ...        "experiments": {"e": {"lock_rule": "tolerance"}}}
+    >>> sensitivity_variants(cfg, [("a", "a__1"), ("b", "b__1")], known=["a__1"])
+    (['a__1'], ['b__1'])
+    """
+    given = cfg["verdicts"].get("sensitivity_variants", "auto")
+    if given != "auto":
+        check_variant_names(list(given), given if known is None else known)
+        return list(given), []
+    names = [v for _, v in flips or []]
+    keep = [v for v in names if known is None or v in known]
+    if keep and default_combination(cfg) not in combinations(cfg):
+        keep = []
+    return keep, [v for v in names if v not in keep]
+
+
+def check_variant_names(names, known) -> None:
+    """Every name a variant of the sensitivity study (``known``: its variant names, of
+    ``sensitivity.choices``), each once; ``ConfigError`` naming :data:`VARIANTS_KEY`.
+
+    >>> check_variant_names(["a__1", "b__2"], ["a__1"])  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    replicate.core.errors.ConfigError: config key 'verdicts.sensitivity_variants[1]' = 'b__2': ...
+    """
+    known = list(known)
+    for i, v in enumerate(names):
+        if v not in known:
+            raise ConfigError(f"{VARIANTS_KEY}[{i}]", v, "a variant of the sensitivity study "
+                              "(sensitivity.choices of sensitivity.registry: "
+                              "<choice>__<label>)", f"variants: {known}")
+    if len(set(names)) != len(list(names)):
+        raise ConfigError(VARIANTS_KEY, list(names), "each variant once")
+
+
+def variant_combinations(cfg: dict, variants) -> list[Combination]:
+    """One combination per ``(variant, choice)``: the default combination with the
+    variant's overrides. The default combination must be a cell of the grid (the variants'
+    reference cell, A-VER-4).
+    """
+    variants = list(variants)
+    base = default_combination(cfg)
+    if variants and base not in combinations(cfg):
+        raise ConfigError(VARIANTS_KEY, [v for v, _ in variants],
+                          f"variants only with the default combination {base.name!r} in the "
+                          "grid (its cell is their reference); set verdicts.sensitivity_"
+                          "variants: [] or put the default values in the grid's axes")
+    return [dataclasses.replace(base, variant=v, choice=c) for v, c in variants]
+
+
+def variant_run_sets(cfg: dict, comb: Combination, changed) -> list[RunSet]:
+    """The run sets of its own of a variant's cell: one per run of ``changed``."""
+    return [rs for rs in cell_run_sets(cfg, comb, changed).values() if rs.variant]
 
 
 def runset_path(name: str, kind: str) -> str:
@@ -223,10 +372,16 @@ def cell_path(reading: str, shard: str, kind: str) -> str:
     return f"{VERDICTS_DIR}/cells/{reading}/{shard}.{kind}.parquet"
 
 
-def check_grid(cfg: dict) -> None:
+def variant_cell_path(variant: str, shard: str, kind: str) -> str:
+    """The plant rows (``claims`` or ``numbers``) of a variant's cell on one shard."""
+    return f"{VERDICTS_DIR}/cells/variants/{variant}/{shard}.{kind}.parquet"
+
+
+def check_grid(cfg: dict, known_variants=None) -> None:
     """The rules of ``verdicts`` the schema cannot express: every listed value known (a
     reading of its section, a lock rule), no value twice, no empty axis, plants and
-    shard_size >= 1.
+    shard_size >= 1; ``sensitivity_variants`` ``auto`` or a list of names, each once and (when
+    ``known_variants``, the sensitivity study's variant names, is given) known.
 
     >>> cfg = {"verdicts": {"plants": 0, "shard_size": 32, "quasi_lpv_readings": None,
     ...                     "lock_rules": None, "markov_readings": None}}
@@ -253,3 +408,8 @@ def check_grid(cfg: dict) -> None:
                 raise ConfigError(f"{key}[{i}]", v, f"one of {known}")
         if len(set(given)) != len(given):
             raise ConfigError(key, given, "each value once")
+    sv = ver.get("sensitivity_variants", "auto")
+    if sv != "auto":
+        if not isinstance(sv, list) or not all(isinstance(v, str) for v in sv):
+            raise ConfigError(VARIANTS_KEY, sv, "'auto' or a list of variant names")
+        check_variant_names(sv, sv if known_variants is None else known_variants)

@@ -18,6 +18,9 @@ Examples
 ...                   "value": [0.0, 1.0, 1.0], "default_value": [1.0] * 3})
 >>> flip_choices(t)
 ['a']
+>>> from replicate.studies.verdicts.grid import flip_variants
+>>> flip_variants(t.to_dict("records"))
+[('a', 'a1')]
 """
 
 from __future__ import annotations
@@ -44,10 +47,11 @@ def headline_claims(claims) -> list[str]:
 def flip_choices(sensitivity) -> list[str]:
     """The choices with a variant whose verdict of some claim differs from the default
     (both evaluated) in a sensitivity table (``choice, variant, quantity, value,
-    default_value``), sorted."""
-    t = sensitivity[sensitivity["quantity"].str.startswith("C-")]
-    flip = t[t["value"].notna() & t["default_value"].notna() & (t["value"] != t["default_value"])]
-    return sorted(set(flip["choice"]))
+    default_value``), sorted (the choices of
+    :func:`replicate.studies.verdicts.grid.flip_variants`)."""
+    from replicate.studies.verdicts.grid import flip_variants
+
+    return sorted({c for c, _ in flip_variants(sensitivity.to_dict("records"))})
 
 
 def summary(claim_verdicts, number_verdicts):
@@ -103,17 +107,31 @@ def _answer(cv, heads: list[str]) -> list[str]:
 
 
 def _by_axis(table, heads: list[str]) -> list[str]:
-    """The headline claims' holds / completed pooled over each value of each axis."""
+    """The headline claims' holds / completed pooled over each value of each axis (over
+    the grid's cells) and of each choice of the fractional axis (its variants' cells and the
+    default cell)."""
+    import pandas as pd
+
     from replicate.studies.verdicts.grid import AXES
 
     L = ["Holds / completed plants of the headline claims, pooled over the cells with each "
          "value of each axis (a cell repeats a run set where the axis does not reach it):", "",
          "| claim | axis | " + " | ".join(["value: holds / completed (fraction)"]) + " |",
          "|---|---|---|"]
+    variant = table["variant"] if "variant" in table.columns else None
+    grid = table if variant is None else table[variant == ""]
+    var = table.iloc[:0] if variant is None else table[variant != ""]
     for c in heads:
-        t = table[table["claim"] == c]
-        for a in AXES:
-            g = t.groupby(a, sort=False)[["holds", "completed"]].sum()
+        t, tv = grid[grid["claim"] == c], var[var["claim"] == c]
+        parts = [(a, t.groupby(a, sort=False)[["holds", "completed"]].sum()) for a in AXES]
+        if not tv.empty:  # a choice: the default cell and its variants' cells (A-VER-2)
+            base = tv.iloc[0][list(AXES)]
+            ref = t[(t[list(AXES)] == base).all(axis=1)].assign(variant="default")
+            for ch, g in tv.groupby("choice", sort=False):
+                both = pd.concat([ref, g])
+                parts.append((ch, both.groupby("variant", sort=False)[
+                    ["holds", "completed"]].sum()))
+        for a, g in parts:
             cells = [f"{v}: {int(r.holds)} / {int(r.completed)}"
                      + (f" ({r.holds / r.completed:.2f})" if r.completed else "")
                      for v, r in g.iterrows()]
@@ -122,9 +140,11 @@ def _by_axis(table, heads: list[str]) -> list[str]:
 
 
 def section(table, claim_verdicts, number_verdicts, claims, *, plants: int,
-            axes: dict[str, list[str]], flips: list[str] | None, figure: str | None) -> str:
-    """The report section (Markdown, starting with its ``## Title`` line)."""
-    combos = table["combination"].nunique()
+            axes: dict[str, list[str]], flips: list[str] | None, figure: str | None,
+            variants: list[str] = ()) -> str:
+    """The report section (Markdown, starting with its ``## Title`` line); ``variants``: the
+    sensitivity variants of the fractional axis (A-VER-2)."""
+    combos = table["combination"].nunique() - len(variants)
     quotes = dict(zip(claims["id"], claims["quote"], strict=True))
     heads = headline_claims(claims)
     grid = " x ".join(f"{len(v)} {k} ({', '.join(v)})" for k, v in axes.items())
@@ -138,8 +158,14 @@ def section(table, claim_verdicts, number_verdicts, claims, *, plants: int,
          "(A-VER-2). Each distinct run (game theory: lock rule; quasi-LPV: reading and lock "
          "rule; Markovian: Markov reading and lock rule) is simulated once and the cells are "
          "assembled from "
-         f"them (A-VER-3). Flip choices: {flip_text}; they are not yet an axis of the grid "
-         "(A-VER-2). A claim is evaluated on a plant only when every input run completed "
+         f"them (A-VER-3). Flip choices: {flip_text}. The fractional axis (A-VER-2): "
+         + (f"{len(variants)} sensitivity variant{'s' * (len(variants) != 1)} "
+            f"({', '.join(variants)}), each one more "
+            "combination, the default combination with that variant's overrides (one factor "
+            "at a time, not crossed with the other axes); a claim that holds under the grid "
+            "but flips under a variant hangs on its choice"
+            if variants else "no sensitivity variant (verdicts.sensitivity_variants)")
+         + ". A claim is evaluated on a plant only when every input run completed "
          "(A-LOCK-8); fractions are over completed plants with their Wilson interval. The "
          "robust verdict follows the rule of A-VER-4.", ""]
     L += _answer(claim_verdicts, heads) + [""] + _by_axis(table, heads) + [""]

@@ -11,9 +11,17 @@ The rule (A-VER-4, written before any grid was run):
    either every evaluated cell with that value holds, or none does, and both kinds of value
    occur. The verdict names the values that make the claim hold. Axes are tried in the
    order of :data:`replicate.studies.verdicts.grid.AXES`; every axis that splits is named.
-4. ``depends on the plant`` otherwise (some cells are mixed, or the holding cells follow no
-   single axis).
-5. ``not evaluated`` when no cell was evaluated.
+4. ``hangs on <choice>`` for a choice of the fractional axis (the sensitivity variants,
+   A-VER-2; a table with columns ``variant`` and ``choice``): its values are ``default``
+   (the default combination's cell of the grid) and each of its variants (their cells); the
+   choice splits them as an axis does in 3. Rules 1-2 take every cell, grid and variants;
+   the axes of 3 take the grid's cells only, and a choice is named only when the grid's
+   cells alone are decided (rule 2 or 3 on them: not ``depends on the plant``). So a claim
+   that holds on most plants under the whole grid but flips under a variant hangs on that
+   variant's choice.
+5. ``depends on the plant`` otherwise (some cells are mixed, or the holding cells follow no
+   single axis or choice).
+6. ``not evaluated`` when no cell was evaluated.
 
 Examples
 --------
@@ -25,6 +33,11 @@ Examples
 ...                   "completed": [32] * 4})
 >>> robust_verdict(t)
 'hangs on lock_rule (holds with a)'
+>>> g = t.assign(variant="", choice="")
+>>> v = pd.DataFrame({"lock_rule": ["a"], "reading_quasi_lpv": ["x"], "reading_markov": ["p"],
+...                   "holds": [0], "completed": [32], "variant": ["k__5"], "choice": ["k"]})
+>>> robust_verdict(pd.concat([g, v]))
+'hangs on lock_rule (holds with a); hangs on k (holds with default)'
 """
 
 from __future__ import annotations
@@ -72,10 +85,15 @@ def cell_class(holds: int, completed: int, confidence: float = 0.95) -> str:
 
 def robust_verdict(cells, confidence: float = 0.95) -> str:
     """The verdict of one claim over its cells (a table with the :data:`AXES` columns,
-    ``holds`` and ``completed``; rules 2-5 of the module)."""
+    ``holds`` and ``completed``, and optionally ``variant`` and ``choice``; rules 2-6 of the
+    module)."""
+    import pandas as pd
+
     cls = [cell_class(int(h), int(n), confidence)
            for h, n in zip(cells["holds"], cells["completed"], strict=True)]
     ev = cells.assign(_cls=cls)
+    if "variant" not in ev.columns:
+        ev = ev.assign(variant="", choice="")
     ev = ev[ev["_cls"] != "not evaluated"]
     if ev.empty:
         return "not evaluated"
@@ -83,16 +101,31 @@ def robust_verdict(cells, confidence: float = 0.95) -> str:
         return "robust: holds"
     if (ev["_cls"] == "fails").all():
         return "robust: fails"
-    hangs = []
-    for axis in AXES:
-        per = ev.groupby(axis, sort=False)["_cls"].agg(lambda s: set(s))
-        holding = [v for v, s in per.items() if s == {"holds"}]
-        clean = all(s == {"holds"} or "holds" not in s for s in per.values)
-        if clean and holding and len(holding) < len(per):
-            hangs.append(f"hangs on {axis} (holds with {', '.join(map(str, holding))})")
+    grid, var = ev[ev["variant"] == ""], ev[ev["variant"] != ""]
+    hangs = [f"hangs on {axis} (holds with {', '.join(map(str, h))})" for axis in AXES
+             if (h := _split(grid, axis))]
+    grid_decided = bool(hangs) or grid.empty or grid["_cls"].nunique() == 1 and (
+        grid["_cls"].iloc[0] in ("holds", "fails"))
+    if grid_decided and not var.empty:
+        base = var.iloc[0][list(AXES)]
+        ref = grid[(grid[list(AXES)] == base).all(axis=1)].assign(variant="default")
+        for choice, g in var.groupby("choice", sort=False):
+            if h := _split(pd.concat([ref, g]), "variant"):
+                hangs.append(f"hangs on {choice} (holds with {', '.join(map(str, h))})")
     if hangs:
         return "; ".join(hangs)
     return "depends on the plant"
+
+
+def _split(ev, axis: str) -> list:
+    """The values of ``axis`` with which the evaluated cells ``ev`` hold, when the axis
+    splits them (rule 3: each value's cells all hold or none does, both kinds occur)."""
+    if ev.empty:
+        return []
+    per = ev.groupby(axis, sort=False)["_cls"].agg(lambda s: set(s))
+    holding = [v for v, s in per.items() if s == {"holds"}]
+    clean = all(s == {"holds"} or "holds" not in s for s in per.values)
+    return holding if clean and holding and len(holding) < len(per) else []
 
 
 def claim_verdicts(table, confidence: float = 0.95):
@@ -114,24 +147,34 @@ def claim_verdicts(table, confidence: float = 0.95):
 
 def number_verdicts(plant_numbers, combos, paper: dict[str, float], pct=(5.0, 95.0)):
     """One row per reproduced number (id, run): its range over the grid and the plants
-    (the ``pct`` percentiles of every completed plant of every combination, and the finite
-    min, max), the axis that moves it most (the largest spread of the per-value medians of
-    the finite values; empty when no axis changes it), and whether the paper's value lies
-    inside the range."""
+    (the ``pct`` percentiles of every completed plant of every combination, the variants'
+    too, and the finite min, max), the axis or choice that moves it most (the largest spread
+    of the per-value medians of the finite values: an axis over the grid's cells, a choice of
+    the fractional axis over the default cell and its variants' cells; empty when none
+    changes it), and whether the paper's value lies inside the range."""
     import numpy as np
     import pandas as pd
 
     axes = pd.DataFrame([{"combination": c.name, **{a: getattr(c, a) for a in AXES}}
                          for c in combos])
+    grid = {c.name for c in combos if not c.variant}
+    choices: dict[str, list[str]] = {}
+    for c in combos:
+        if c.variant:
+            base = "+".join(getattr(c, a) for a in AXES)
+            choices.setdefault(c.choice, [base]).append(c.name)
     df = plant_numbers.merge(axes, on="combination", how="left")
     rows = []
     for (rid, run), g in df.groupby(["id", "run"], sort=False):
         s = percentile_range(g["value"], pct)
         fin = g[np.isfinite(g["value"].to_numpy(dtype=float))]
         spread = {}
-        for a in AXES:
-            med = fin.groupby(a)["value"].median()
-            spread[a] = float(med.max() - med.min()) if len(med) > 1 else 0.0
+        groups = [(a, fin[fin["combination"].isin(grid)], a) for a in AXES]
+        groups += [(ch, fin[fin["combination"].isin(names)], "combination")
+                   for ch, names in choices.items()]
+        for name, part, by in groups:
+            med = part.groupby(by)["value"].median()
+            spread[name] = float(med.max() - med.min()) if len(med) > 1 else 0.0
         most = max(spread, key=spread.get) if fin.size and max(spread.values()) > 0 else ""
         p = float(paper.get(rid, math.nan))
         rows.append({"id": rid, "run": run, "paper": p, "n": s["n"],
