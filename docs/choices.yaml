@@ -16,14 +16,18 @@ choices:
     assumption: A-QLPV-17
     keys: quasi_lpv.readings.position_degrees.k_max
     default: 828.1
-    alternatives: [741.5, 1003.0]
+    alternatives: [808.5, 1003.0]
     reason: >
       The bound of the default reading (A-QLPV-18) is the largest whose design at rest keeps
       |lambda| Ts <= 0.1 (Ts = 5 ms), the common rule of thumb for a sampled-data loop to behave
-      like its continuous design; the alternatives are the same rule at 0.05 and 0.2 (a factor 2
-      either side, the usual statements of that rule; replicate.studies.quasi_lpv_readings.bound
-      .bound_at). The reading overrides quasi_lpv.<phase>.k_max, which no longer moves the
-      default designs.
+      like its continuous design; the upper alternative is the same rule at 0.2 (a factor 2, the
+      usual looser statement of that rule; replicate.studies.quasi_lpv_readings.bound.bound_at).
+      The rule at 0.05 (741.5) and at 0.075 (779.4) gives an AAA design that is infeasible over
+      the velocity box (SCHUR_IPM 'numerical_error' with the gap diverging, as A-QLPV-17 records
+      for the degrees reading at 0.3 and 0.4), so by A-QLPV-17's clause it is no bound of the
+      rule; the lower alternative is the rule at 0.09 (808.5), the nearest ratio below the default
+      on a 0.01 grid, which is feasible (gamma 3.275, certified). The reading overrides
+      quasi_lpv.<phase>.k_max, which no longer moves the default designs.
   - id: qlpv_design_q
     assumption: A-QLPV-2
     keys: quasi_lpv.*.design_q_deg

@@ -24,7 +24,7 @@ from tests.workspace import copy_workflow, run_snakemake
 NAN = float("nan")
 SENSITIVITY = pd.DataFrame({
     "choice": ["qlpv_k_max", "qlpv_k_max", "claim_VIA1_band", "brake_lag", "brake_lag"],
-    "variant": ["qlpv_k_max__741.5", "qlpv_k_max__1003.0", "claim_VIA1_band__0.25",
+    "variant": ["qlpv_k_max__808.5", "qlpv_k_max__1003.0", "claim_VIA1_band__0.25",
                 "brake_lag__0.05", "brake_lag__0.01"],
     "quantity": ["C-VIB-1", "C-VIB-1", "C-VIA-1", "T4-markovian", "C-VIB-1"],
     "value": [0.0, 1.0, 1.0, 3.0, NAN],
@@ -32,7 +32,7 @@ SENSITIVITY = pd.DataFrame({
     "paper_value": [1.0] * 5})
 """A synthetic sensitivity table: two variants flip a claim; a number that moves (brake_lag
 0.05), a claim not evaluated (brake_lag 0.01) and an unchanged claim (k_max 1003) do not."""
-FLIPS = [("claim_VIA1_band", "claim_VIA1_band__0.25"), ("qlpv_k_max", "qlpv_k_max__741.5")]
+FLIPS = [("claim_VIA1_band", "claim_VIA1_band__0.25"), ("qlpv_k_max", "qlpv_k_max__808.5")]
 
 
 def _variant(config, name):
@@ -86,7 +86,7 @@ def test_a_variants_own_run_sets_are_the_runs_it_changes(config):
     # a changed design (the sensitivity study's file) changes the runs that use it
     own = lambda c, p: f"results/sensitivity/variants/x/{c}/{p}" if c == "quasi_lpv" else \
         gains_path(c, p)  # noqa: E731
-    assert changed("qlpv_k_max__741.5", own) == [r for r in RUNS if r[1] == "quasi_lpv"]
+    assert changed("qlpv_k_max__808.5", own) == [r for r in RUNS if r[1] == "quasi_lpv"]
     comb = G.variant_combinations(config, [("brake_lag__0.05", "brake_lag")])[0]
     assert comb.name == f"{base.name}+brake_lag__0.05"
     sets = G.cell_run_sets(config, comb, [("underactuated", "quasi_lpv")])
@@ -146,7 +146,7 @@ def test_the_dag_takes_the_variants_designs_from_the_sensitivity_rules(tmp_path,
         outs = re.search(r"^    output: (.*)$", m.group(2), re.M)
         for f in (outs.group(1).split(", ") if outs else []):
             jobs[f] = m.group(1)
-    k_max = "qlpv_k_max__741.5"
+    k_max = "qlpv_k_max__808.5"
     for phase in ("AAA", "APA_u", "APA_l"):  # the variant's designs: the sensitivity rule's
         design = f"results/sensitivity/variants/{k_max}/gains/quasi_lpv/{phase}.parquet"
         assert jobs[design] == "sens_quasi_lpv_gains"
@@ -183,7 +183,7 @@ def test_the_dag_takes_the_variants_designs_from_the_sensitivity_rules(tmp_path,
      "verdicts.sensitivity_variants"),
     ({"verdicts": {"sensitivity_variants": "sometimes"}}, "verdicts.sensitivity_variants"),
     # a variant of a choice the sensitivity study does not vary (sensitivity.choices)
-    ({"verdicts": {"sensitivity_variants": ["qlpv_k_max__741.5"]},
+    ({"verdicts": {"sensitivity_variants": ["qlpv_k_max__808.5"]},
       "sensitivity": {"choices": ["brake_lag"]}}, "verdicts.sensitivity_variants[0]"),
 ])
 def test_bad_sensitivity_variants_stop_in_check_config_naming_the_key(config, override, key):
@@ -200,5 +200,5 @@ def test_the_schema_and_the_workflow_check_name_the_key_too(config):
                  ROOT)  # a known variant passes
     with pytest.raises(ConfigError) as exc:  # the workflow's check of a list, at DAG-build
         G.sensitivity_variants(merge(config, {"verdicts": {"sensitivity_variants": [
-            "brake_lag__0.05"]}}), None, ["qlpv_k_max__741.5"])
+            "brake_lag__0.05"]}}), None, ["qlpv_k_max__808.5"])
     assert exc.value.key == "verdicts.sensitivity_variants[0]"
