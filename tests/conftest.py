@@ -2,15 +2,23 @@
 
 from __future__ import annotations
 
-import copy
-import shutil
-import time
-from pathlib import Path
+import os
 
-import pytest
+# One BLAS thread per process, as in every job of the workflow (workflow/rules/common.smk):
+# the two xdist workers share two cores, and a threaded BLAS on both made the designs
+# slower, not faster. Set before numpy is first imported (OpenBLAS reads it when loaded).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from replicate.arm.model import nominal_parameters
-from replicate.config import load_config
+import copy  # noqa: E402
+import shutil  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+
+from replicate.arm.model import nominal_parameters  # noqa: E402
+from replicate.config import load_config  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT.parent / "shared" / "paper" / "siqueira-terra-2004.md"
@@ -26,6 +34,15 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if "clean_run" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.xdist_group("workflow"))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _session_tmp(tmp_path_factory):
+    """The session's temporary folder, shared by its xdist workers (REPLICATE_SESSION_TMP:
+    where tests/designs.py keeps its designs with REPLICATE_TEST_CACHE=session)."""
+    base = tmp_path_factory.getbasetemp()
+    os.environ["REPLICATE_SESSION_TMP"] = str(
+        base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base)
 
 
 @pytest.fixture(scope="session")

@@ -26,6 +26,7 @@ from replicate.core.reproducibility import GAINS_RTOL
 from replicate.core.vocabulary import PHASES
 from replicate.studies.quasi_lpv_readings import readings as QR
 from replicate.theory import lmi
+from tests.designs import quasi_lpv_design
 
 ROOT = Path(__file__).resolve().parents[2]
 PINNED = ROOT / "tests" / "data" / "pinned_gains.csv"
@@ -35,13 +36,18 @@ HEADER = ("# K(rho) = B2' X(rho)^-1 + C2 of the stored quasi-LPV designs (defaul
           "# replicate.core.reproducibility relative to the largest |K| of the phase.\n")
 
 
-def pinned_rows(phase: str) -> list[dict]:
-    """gamma and the entries of K at two points of the box, for ``phase``."""
+def default_params(phase: str) -> dict:
+    """The default reading's settings of ``phase``, as the workflow designs them."""
     cfg = load_config(ROOT)
-    qlpv = cfg["quasi_lpv"]  # the default reading's settings, as the workflow designs them
-    params = {**QR.phase_settings(qlpv, QR.default_reading(qlpv), phase),
-              "solver": qlpv["solver"], "seed": cfg["seed"]}
-    d = quasi_lpv.design(phase, params, nominal_parameters(), with_infimum=False)
+    qlpv = cfg["quasi_lpv"]
+    return {**QR.phase_settings(qlpv, QR.default_reading(qlpv), phase),
+            "solver": qlpv["solver"], "seed": cfg["seed"]}
+
+
+def pinned_rows(phase: str, design=quasi_lpv.design) -> list[dict]:
+    """gamma and the entries of K at two points of the box, for ``phase`` (``design``: the
+    design function, or the tests' cache of it with the same signature)."""
+    d = design(phase, default_params(phase), nominal_parameters(), with_infimum=False)
     rows = [{"phase": phase, "point": "gamma", "i": 0, "j": 0, "value": d.result.gamma}]
     box = d.spec.box
     for name, rho in (("centre", box.mean(axis=1)), ("corner", box[:, 1])):
@@ -58,7 +64,9 @@ def pinned_rows(phase: str) -> list[dict]:
 def test_stored_design_matches_its_pinned_gains(phase):
     want = pd.read_csv(PINNED, comment="#")
     want = want[want["phase"] == phase].reset_index(drop=True)
-    got = pd.DataFrame(pinned_rows(phase))
+    # the design is made once per session for every test that checks it (tests/designs.py;
+    # tests/studies/quasi_lpv_readings/test_table.py checks the same designs' poles)
+    got = pd.DataFrame(pinned_rows(phase, quasi_lpv_design))
     assert list(got["point"]) == list(want["point"])
     gamma = got["point"] == "gamma"
     assert got.loc[gamma, "value"].item() == pytest.approx(want.loc[gamma, "value"].item(),

@@ -91,6 +91,7 @@ from replicate.controllers import quasi_lpv as qlpv
 from replicate.core.io import load_gains
 from replicate.theory import lmi, xn_iteration
 from tests.conftest import ROOT
+from tests.designs import quasi_lpv_design
 
 CONFIG = load_config(ROOT)
 DEG = 180.0 / math.pi
@@ -332,8 +333,11 @@ def test_the_configured_design_has_the_pinned_slow_poles(phase, tmp_path):
 
     p = {**CONFIG["quasi_lpv"][phase], "solver": CONFIG["quasi_lpv"]["solver"],
          "seed": CONFIG["seed"]}  # the literal reading: the base settings, no overrides
-    res = qlpv.synthesize(phase, p, nominal_parameters())
+    # made once for every test that checks it (tests/designs.py; the readings table test
+    # checks the same design). Without the infimum solve: a separate solve that gives only
+    # the stored gamma_infimum, not X(rho), so not the gains checked here.
+    d = quasi_lpv_design(phase, p, nominal_parameters())
     path = tmp_path / f"{phase}.parquet"
-    write_gains(path, res.gains, metadata=res.file_metadata())
+    write_gains(path, qlpv.gains_entries(d), metadata=d.metadata)
     _check_pinned(qlpv.controller_from_gains(load_gains(path), phase, nominal_parameters()),
                   phase)

@@ -16,6 +16,7 @@ from replicate.core.io import Gains
 from replicate.studies.general_faults import design as GD
 from replicate.studies.general_faults import names as GF
 from replicate.theory.transition import read_transition
+from tests.designs import quasi_lpv_design
 
 N = F.GENERAL_N_MODES
 AAA = slice(0, 8)
@@ -179,7 +180,7 @@ def test_joint_2_through_the_general_path_is_the_paper_run_quasi_lpv(scenario, t
     for ph in (F.GENERAL_PHASES[0], *F.FAULT_PHASES[2]):
         p = {**cfg["quasi_lpv"][ph], "L": 3, "xn_iterations": 0,
              "solver": cfg["quasi_lpv"]["solver"], "seed": cfg["seed"]}
-        d = quasi_lpv.design(ph, p, arm, with_infimum=False)
+        d = quasi_lpv_design(ph, p, arm)  # both scenarios' runs use the same designs
         gains[ph] = str(tmp_path / f"{ph}.parquet")
         write_gains(gains[ph], quasi_lpv.gains_entries(d), metadata=d.metadata)
     paper, _ = run_experiment(GF.SCENARIO_BASE[scenario], "quasi_lpv", cfg, gains, arm)
@@ -225,12 +226,11 @@ def test_new_phase_quasi_lpv_designs_are_certified(phase, arm):
     is feasible, its gamma passes the project's certificate (LMI (12) on a 4x finer grid
     plus random points, lmi.certificate), and, as an independent check, the frozen loops at
     random points of the envelope have an H-infinity norm below that gamma."""
-    from replicate.controllers import quasi_lpv
 
     cfg = load_config()
     p = {**cfg["general_faults"]["quasi_lpv"][phase], "solver": cfg["quasi_lpv"]["solver"],
          "seed": cfg["seed"]}
-    d = quasi_lpv.design(phase, p, arm, with_infimum=False)
+    d = quasi_lpv_design(phase, p, arm)
     part = GENERAL_PARTITIONS[phase]
     assert d.metadata["partition"] == part.label and d.spec.velocity_mode == "vertices"
     assert d.certificate.passed and d.certificate.max_eig < 0

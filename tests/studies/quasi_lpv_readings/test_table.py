@@ -12,6 +12,7 @@ from replicate.controllers import quasi_lpv as qlpv
 from replicate.studies.quasi_lpv_readings import readings as qr
 from replicate.studies.quasi_lpv_readings.table import TIE_ORDER, score_rule, slowest_pole
 from tests.conftest import ROOT
+from tests.designs import quasi_lpv_design
 
 CONFIG = load_config(ROOT)
 
@@ -71,7 +72,10 @@ def test_slowest_pole_of_each_reading_is_pinned(reading, phase):
     q = CONFIG["quasi_lpv"]
     params = {**qr.phase_settings(q, reading, phase), "solver": q["solver"],
               "seed": CONFIG["seed"]}
-    d = qlpv.design(phase, params, arm.nominal_parameters(), with_infimum=False)
+    # made once for every test that checks it (tests/designs.py): the default reading's are
+    # those of tests/controllers/test_quasi_lpv_pinned.py, the literal reading's those of
+    # tests/controllers/test_quasi_lpv_poles.py
+    d = quasi_lpv_design(phase, params, arm.nominal_parameters())
     gains = qlpv.gains_entries(d)
     got = slowest_pole(gains["A"], gains["K"], gains["B2"], gains["rho"])
     assert d.certificate.passed
