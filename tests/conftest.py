@@ -71,18 +71,76 @@ def fresh_copy(tmp_path_factory) -> Path:
     return copy_workflow(ROOT, tmp_path_factory.mktemp("fresh") / "repo")
 
 
-@pytest.fixture(scope="session")
-def clean_run(tmp_path_factory) -> Path:
-    """One complete clean run of ``snakemake --cores 2`` in a copy of the workflow and its
-    package (shared by the workflow, report, README and regression tests; do not modify
-    it)."""
-    from tests.workspace import copy_workflow, run_snakemake
+CLEAN_RUN = ROOT / ".cache" / "workflow-run"
+"""Where the tests' complete run is kept between sessions (``repo/``), like the README
+test's virtual environment."""
 
-    repo = copy_workflow(ROOT, tmp_path_factory.mktemp("clean_run") / "repo")
+
+def _complete_run(repo: Path, fresh: bool):
+    """Run ``snakemake --cores 2`` in ``repo``, from nothing when ``fresh`` (else bringing
+    the kept run up to date); the process and the run time."""
+    from tests.workspace import copy_workflow, run_snakemake, small_study, sync_workflow
+
+    if fresh:
+        shutil.rmtree(repo, ignore_errors=True)
+        copy_workflow(ROOT, repo)
+    sync_workflow(ROOT, repo, small_study)  # also the small study into a fresh copy
     t0 = time.perf_counter()
     proc = run_snakemake(repo, "--cores", "2")
-    assert proc.returncode == 0, proc.out[-5000:]
-    (repo / "run_time_s").write_text(f"{time.perf_counter() - t0:.1f}\n")
+    return proc, time.perf_counter() - t0
+
+
+def _prune(repo: Path) -> None:
+    """Delete result files that are no outputs of the complete run's DAG any more (a kept
+    run whose workflow dropped or renamed an output), from a forced dry run's listing."""
+    import re
+
+    from tests.workspace import run_snakemake
+
+    proc = run_snakemake(repo, "-n", "--forceall", "--cores", "2", timeout=300)
+    assert proc.returncode == 0, proc.out[-3000:]
+    outputs = {f.strip() for m in re.finditer(r"^    output: (.*)$", proc.out, re.M)
+               for f in m.group(1).split(",")}
+    for d in ("results", "figures"):
+        for p in (repo / d).rglob("*"):
+            rel = str(p.relative_to(repo))
+            if p.is_file() and rel not in outputs and rel != "figures/README.md":
+                p.unlink()
+
+
+@pytest.fixture(scope="session")
+def clean_run(tmp_path_factory) -> Path:
+    """The complete run of ``snakemake --cores 2`` in a copy of the workflow and its
+    package, on the small robustness study of :data:`tests.workspace.SMALL_STUDY` (shared
+    by the workflow, report, README and regression tests; do not modify it).
+
+    The run is kept in :data:`CLEAN_RUN` between sessions, and each session brings it up
+    to date with a plain ``snakemake --cores 2`` after syncing the repository's workflow,
+    configuration, data and package into it (:func:`tests.workspace.sync_workflow`:
+    changed files are newer than their outputs): Snakemake reruns exactly the jobs whose
+    code, parameters or inputs changed, which the rerun tests of tests/test_workflow.py
+    check. The run starts from nothing when there is none kept (a fresh clone, CI), when
+    ``REPLICATE_CLEAN_RUN=1``, or when bringing the kept one up to date fails (then a
+    failure of the fresh run fails the tests). The session works on its own copy."""
+    CLEAN_RUN.mkdir(parents=True, exist_ok=True)
+    kept = CLEAN_RUN / "repo"
+    with open(CLEAN_RUN / "lock", "w") as lock:
+        import fcntl
+
+        fcntl.flock(lock, fcntl.LOCK_EX)  # one session at a time brings it up to date
+        fresh = (os.environ.get("REPLICATE_CLEAN_RUN") == "1"
+                 or not (CLEAN_RUN / "complete").is_file())
+        (CLEAN_RUN / "complete").unlink(missing_ok=True)
+        proc, seconds = _complete_run(kept, fresh)
+        if proc.returncode != 0 and not fresh:
+            fresh = True
+            proc, seconds = _complete_run(kept, fresh)
+        assert proc.returncode == 0, proc.out[-5000:]
+        _prune(kept)
+        (CLEAN_RUN / "complete").write_text("fresh\n" if fresh else "updated\n")
+        repo = tmp_path_factory.mktemp("clean_run") / "repo"
+        shutil.copytree(kept, repo, symlinks=True)  # copy2 keeps the modification times
+    (repo / "run_time_s").write_text(f"{seconds:.1f}\n")
     return repo
 
 

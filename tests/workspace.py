@@ -26,7 +26,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["WORKFLOW_FILES", "copy_workflow", "workflow_env", "run_snakemake"]
+__all__ = ["WORKFLOW_FILES", "copy_workflow", "sync_workflow", "small_study", "workflow_env",
+           "run_snakemake"]
 
 WORKFLOW_FILES = ("Snakefile", "workflow", "config", "data", "docs", "profiles", "src",
                   "README.md")
@@ -52,6 +53,62 @@ def copy_workflow(root: str | os.PathLike, dst: str | os.PathLike) -> Path:
     return dst
 
 
+def sync_workflow(root: str | os.PathLike, dst: str | os.PathLike, transform=None) -> list[str]:
+    """Bring the workflow's files of ``dst`` (an earlier :func:`copy_workflow`) to those of
+    ``root``: a file whose bytes differ is rewritten (so it is newer than the outputs made
+    from it, and Snakemake reruns what uses it), a file gone from ``root`` is deleted, an
+    unchanged file keeps its modification time. ``transform(rel, data)`` gives the bytes a
+    file has in the copy (e.g. :func:`small_study`). Returns the changed files."""
+    root, dst = Path(root), Path(dst)
+    transform = transform or (lambda rel, data: data)
+
+    def files(base: Path) -> set[str]:
+        out = set()
+        for name in WORKFLOW_FILES:
+            p = base / name
+            if p.is_file():
+                out.add(name)
+            elif p.is_dir():
+                out |= {str(f.relative_to(base)) for f in p.rglob("*") if f.is_file()
+                        and not {"__pycache__", ".snakemake"} & set(f.parts)
+                        and f.suffix != ".pyc" and ".egg-info" not in str(f)}
+        return out
+
+    want, have = files(root), files(dst)
+    changed = sorted(rel for rel in have - want)
+    for rel in changed:
+        (dst / rel).unlink()
+    for rel in sorted(want):
+        data = transform(rel, (root / rel).read_bytes())
+        target = dst / rel
+        if not target.is_file() or target.read_bytes() != data:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
+            shutil.copymode(root / rel, target)
+            changed.append(rel)
+    return changed
+
+
+SMALL_STUDY = {"plants": 4, "band_plants": 4, "item_plants": 2}
+"""The robustness study of the tests' complete run (``robustness.study``): 4 plants instead
+of the default run's 64 (what the tests check of the study does not depend on the count)."""
+
+
+def small_study(rel: str, data: bytes) -> bytes:
+    """``config/config.yaml`` with :data:`SMALL_STUDY` (a :func:`sync_workflow` transform;
+    other files unchanged)."""
+    import re
+
+    if rel != "config/config.yaml":
+        return data
+    text = data.decode("utf-8")
+    for key, value in SMALL_STUDY.items():
+        text, n = re.subn(rf"^(    {key}:) +\d+", rf"\g<1> {value}", text, count=1, flags=re.M)
+        if n != 1:
+            raise ValueError(f"config/config.yaml: no line 'robustness.study.{key}: <n>'")
+    return text.encode("utf-8")
+
+
 def workflow_env(repo: str | os.PathLike) -> dict:
     """Environment for running Snakemake in ``repo``: its own package sources first on
     ``PYTHONPATH``, this interpreter first on ``PATH``, no profile from the caller."""
@@ -60,6 +117,9 @@ def workflow_env(repo: str | os.PathLike) -> dict:
                                          *filter(None, [env.get("PYTHONPATH")])])
     env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
     env.pop("SNAKEMAKE_PROFILE", None)
+    # the jobs of one copy share its compiled modules (src/**/__pycache__) instead of each
+    # compiling the package again (a shell may set PYTHONDONTWRITEBYTECODE)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     # one parse-time cache for every copy (workflow/rules/common.smk: its entries are keyed
     # by the contents of the package, the configuration and the data, not by location), so
     # that each new copy's first parse does not redo the static import analysis

@@ -50,7 +50,11 @@ def _tables(repo) -> dict:
 
 
 @pytest.mark.slow
-def test_the_default_run_makes_the_study(clean_run, config, arm):
+def test_the_default_run_makes_the_study(clean_run, arm):
+    """The complete run's study (its configuration: the tests' run has 4 plants)."""
+    from replicate.config import load_config
+
+    config = load_config(clean_run)
     st = config["robustness"]["study"]
     plants = pd.read_parquet(clean_run / ROBUSTNESS_PLANTS)
     # the fixed seed: the rule's plants are the sampler's (same seed, same plants)
