@@ -35,11 +35,6 @@ if DeploymentMethod.CONDA not in workflow.deployment_settings.deployment_method:
         f"set -euo pipefail; export PATH={shlex.quote(os.path.dirname(sys.executable))}:$PATH; "
     )
 
-# Semantic checks of every configuration value before any rule runs (the schema and its
-# defaults were applied by validate() in the Snakefile). A broken rule stops here with
-# key, value and rule.
-check_config(config, workflow.basedir)
-
 ARM = config["model"]["parameters"]  # Table I: the --arm input of every rule that needs it
 REFERENCE = config["compare"]["reference_dir"]
 
@@ -74,6 +69,51 @@ CHECKS_DIR = os.environ.get("REPLICATE_PARSE_CACHE") or os.path.join(".snakemake
 workflow; the static import analysis and the variants' validation were most of it). In
 the workspace's .snakemake/ unless REPLICATE_PARSE_CACHE names a folder (the tests share
 one between their copies of the workflow; the keys are contents, not locations)."""
+
+
+def checked_once(name, check, *files):
+    """Run ``check()`` unless it passed before on the same inputs: the configuration, the
+    given files and the package's sources (a marker named by their SHA-256 in
+    .snakemake/replicate/). A parse-time check that is a pure function of those inputs thus
+    costs nothing on a no-op rerun, and a changed input checks again before any job runs."""
+    import hashlib
+
+    h = hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode())
+    h.update(PACKAGE_DIGEST.encode())
+    for path in files:
+        with open(path, "rb") as fh:
+            h.update(b"\0".join([b"", str(path).encode(), fh.read()]))
+    marker = os.path.join(CHECKS_DIR, f"{name}-{h.hexdigest()}")
+    if os.path.isfile(marker):
+        return
+    check()
+    os.makedirs(CHECKS_DIR, exist_ok=True)
+    with open(marker, "w", encoding="utf-8") as fh:
+        fh.write("passed\n")
+
+
+def _config_files(value):
+    """The existing files that configuration values name (data tables, reference folders'
+    files), so that a changed file checks the configuration again."""
+    if isinstance(value, dict):
+        return [f for v in value.values() for f in _config_files(v)]
+    if isinstance(value, list):
+        return [f for v in value for f in _config_files(v)]
+    if isinstance(value, str) and len(value) < 300:
+        if os.path.isfile(value):
+            return [value]
+        if os.path.isdir(value):
+            return sorted(os.path.join(d, f) for d, _, fs in os.walk(value) for f in fs)
+    return []
+
+
+# Semantic checks of every configuration value before any rule runs (the schema and its
+# defaults were applied by validate() in the Snakefile). A broken rule stops here with
+# key, value and rule. A pure function of the configuration, the files it names and the
+# package: checked once per set of them (issue 24, part 4b: half a second of a no-op rerun).
+checked_once("config", lambda: check_config(config, workflow.basedir), "config/schema.yaml",
+             *sorted(set(_config_files(config))))
+
 _CODE_FILE = os.path.join(CHECKS_DIR, f"code-{PACKAGE_DIGEST}.json")
 try:
     with open(_CODE_FILE, encoding="utf-8") as _fh:
@@ -171,27 +211,6 @@ SENS_VARIANTS = S.select(
     S.variants(S.load_registry(config["sensitivity"]["registry"]), config,
                {r["id"]: json.loads(r["params"]) for r in _reference_rows("claims.csv")}),
     config["sensitivity"]["choices"])
-
-
-def checked_once(name, check, *files):
-    """Run ``check()`` unless it passed before on the same inputs: the configuration, the
-    given files and the package's sources (a marker named by their SHA-256 in
-    .snakemake/replicate/). A parse-time check that is a pure function of those inputs thus
-    costs nothing on a no-op rerun, and a changed input checks again before any job runs."""
-    import hashlib
-
-    h = hashlib.sha256(json.dumps(config, sort_keys=True, default=str).encode())
-    h.update(PACKAGE_DIGEST.encode())
-    for path in files:
-        with open(path, "rb") as fh:
-            h.update(b"\0".join([b"", str(path).encode(), fh.read()]))
-    marker = os.path.join(CHECKS_DIR, f"{name}-{h.hexdigest()}")
-    if os.path.isfile(marker):
-        return
-    check()
-    os.makedirs(CHECKS_DIR, exist_ok=True)
-    with open(marker, "w", encoding="utf-8") as fh:
-        fh.write("passed\n")
 
 
 # Every variant's configuration is validated (schema and check_config, 46 variants: the
