@@ -120,3 +120,28 @@ def quasi_lpv_design(phase: str, params: dict, arm_params=None, *, with_infimum=
             os.replace(tmp, path)
             return d
     return dataclasses.replace(d, model=quasi_lpv.build_model(d.spec, arm_params)[0])
+
+
+def cached_call(fn, *args, modules: tuple[str, ...], **kwargs):
+    """``fn(*args, **kwargs)``, computed once per set of inputs like the designs above: the
+    key is the pickled arguments, the source closure of ``modules`` (where ``fn`` and what
+    it calls live), the libraries and the BLAS settings. ``fn`` must return a picklable
+    value."""
+    from replicate.sources import PACKAGE_ROOT, module_sources
+
+    h = hashlib.sha256(pickle.dumps((fn.__module__, fn.__qualname__, args, kwargs)))
+    for path in sorted(module_sources(*modules)):
+        h.update(b"\0".join([b"", str(path.relative_to(PACKAGE_ROOT)).encode(),
+                             path.read_bytes()]))
+    h.update(json.dumps(_environment(), sort_keys=True).encode())
+    path = cache_dir() / f"call-{fn.__qualname__}-{h.hexdigest()}.pickle"
+    with _locked(path):
+        if path.is_file():
+            with open(path, "rb") as fh:
+                return pickle.load(fh)
+        value = fn(*args, **kwargs)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        with open(tmp, "wb") as fh:
+            pickle.dump(value, fh)
+        os.replace(tmp, path)
+        return value

@@ -33,6 +33,7 @@ from replicate.theory import mjls
 from replicate.theory.mjls_lmi import lmi_closed_loop_norm, lmi_synthesis
 from replicate.theory.result import SynthesisResult
 from replicate.theory.transition import read_transition
+from tests.designs import cached_call
 
 ARM_FILE = "data/uarm2_parameters.csv"
 TRANSITION_FILE = "data/markov_transition.csv"
@@ -72,7 +73,8 @@ def arm_result(synthesis):
 def arm_lmi(markov_model):
     """The LMI optimum of the arm's design (independent oracle; the mode symmetry halves
     it, about 3 s)."""
-    return lmi_synthesis(markov_model.system, symmetries=[mk.mode_symmetry()])
+    return cached_call(lmi_synthesis, markov_model.system, symmetries=[mk.mode_symmetry()],
+                       modules=(lmi_synthesis.__module__,))
 
 
 def test_faulty_joints_argument_joint_2_is_the_paper_model(markov_cfg, transition, arm,
@@ -322,8 +324,9 @@ def test_arm_radii(synthesis, arm_result, markov_model):
 def test_arm_lumped_lmi_agrees_with_the_full_lmi(markov_model, arm_lmi):
     """The full 24-mode LMI (about 20 s; Clarabel's clique merging off, with which it
     reaches 'optimal'): the symmetry reduction keeps the arm's optimum."""
-    full = lmi_synthesis(markov_model.system,
-                         solver_options={"chordal_decomposition_merge_method": "none"})
+    # kept between sessions until the LMI's code, the model or the libraries change
+    full = cached_call(lmi_synthesis, markov_model.system, modules=(lmi_synthesis.__module__,),
+                       solver_options={"chordal_decomposition_merge_method": "none"})
     assert full["status"] == "optimal"
     assert full["gamma"] == pytest.approx(arm_lmi["gamma"], rel=1e-4)
 
