@@ -29,11 +29,13 @@ _CONFIG = load_config(ROOT)
 
 
 def pytest_collection_modifyitems(items):
-    """Every test that uses the shared complete run runs on the same xdist worker, so the
-    run is made once (``--dist loadgroup`` in pyproject.toml)."""
+    """The README's commands run in one fixed workspace (tests/test_readme.py), so every
+    test that uses it runs on the same xdist worker (``--dist loadgroup`` in
+    pyproject.toml). The tests of the complete run need no group: the run is kept on disk
+    and made or updated under a lock (fixture ``clean_run``), so the two workers share it."""
     for item in items:
-        if "clean_run" in getattr(item, "fixturenames", ()):
-            item.add_marker(pytest.mark.xdist_group("workflow"))
+        if "readme_workspace" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("readme"))
 
 
 @pytest.fixture(scope="session", autouse=True)
