@@ -517,6 +517,10 @@ def test_malformed_reference_table_fails_compare_only(done_copy):
 
 
 # --- interruption -------------------------------------------------------------------------------
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _incomplete_markers(repo: Path) -> list[Path]:
     d = repo / ".snakemake" / "incomplete"
     return list(d.iterdir()) if d.is_dir() else []
@@ -545,9 +549,13 @@ def test_interrupted_run_resumes_with_plain_rerun(clean_run, tmp_path, sig):
     """Kill snakemake (and its jobs) mid-run; a plain ``snakemake --cores 2`` completes."""
     targets = INTERRUPTED[sig]
     repo = copy_repo(tmp_path / "repo")
+    # SIGINT as a terminal's Ctrl-C finds it: a shell that starts pytest in the background
+    # (`cmd &` without job control) leaves SIGINT ignored, and an ignored signal is inherited
+    # across exec, so snakemake would never see it; the child restores the default first
     proc = subprocess.Popen([sys.executable, "-m", "snakemake", "--cores", "2", *targets],
                             cwd=repo, env=env_for(repo), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                            preexec_fn=_default_sigint)
     try:
         deadline = time.monotonic() + RUN_TIMEOUT
         while time.monotonic() < deadline and proc.poll() is None:
