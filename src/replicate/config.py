@@ -309,8 +309,8 @@ def _check_verdicts(cfg: dict, root: Path) -> None:
 
         sens = cfg["sensitivity"]
         chosen = sens["choices"]
-        known = [f"{c.id}__{label}" for c in load_registry(root / sens["registry"])
-                 if chosen == "all" or c.id in chosen for label in c.labels]
+        known = [name for c in load_registry(root / sens["registry"])
+                 if chosen == "all" or c.id in chosen for name in c.variant_names]
     check_grid(cfg, known)
 
 

@@ -14,18 +14,13 @@ so the composition lives here, the layer above them):
   and number evaluated with the robustness study's rows
   (:func:`replicate.studies.robustness.shard.claim_rows`, ``number_rows``): a claim with an
   input run that did not complete is ``not evaluated``, counted apart (A-LOCK-8);
-* the fractional axis of the sensitivity variants (A-VER-2): :func:`variant_config` (the
-  sensitivity study's :func:`replicate.studies.sensitivity.registry.apply` of a variant's
-  overrides), :func:`variant_run_gains` and :func:`variant_cell_gains` (the variant's
+* the fractional axis of the sensitivity variants (A-VER-2; a variant's configuration is the
+  sensitivity study's :func:`replicate.studies.sensitivity.registry.apply` of its
+  overrides): :func:`variant_run_gains` and :func:`variant_cell_gains` (the variant's
   designs, the files of the sensitivity study's own design rules, given by the workflow's
   ``design_file``), :func:`changed_runs` (the runs a variant changes: its own run sets) and
   :func:`table_flip_variants` (the flip list of the sensitivity table).
 
-Examples
---------
->>> cfg = {"a": {"b": 1}}
->>> variant_config(cfg, {"a.b": 2}), cfg
-({'a': {'b': 2}}, {'a': {'b': 1}})
 """
 
 from __future__ import annotations
@@ -36,7 +31,7 @@ from replicate.commands.common import existing_file, json_arg, key_files, parser
 from replicate.core import vocabulary as V
 
 __all__ = ["plants", "runs", "evaluate", "summary", "plot", "run_set_gains", "cell_gains",
-           "gains_matrices", "simulate_run_set", "evaluate_cell", "variant_config",
+           "gains_matrices", "simulate_run_set", "evaluate_cell",
            "variant_run_gains", "variant_cell_gains", "changed_runs", "table_flip_variants"]
 
 
@@ -79,14 +74,6 @@ def cell_gains(cfg: dict, comb) -> dict[str, str]:
         else:
             out[path] = path
     return out
-
-
-def variant_config(cfg: dict, overrides: dict) -> dict:
-    """A sensitivity variant's configuration: ``cfg`` with its overrides (the sensitivity
-    study's own :func:`~replicate.studies.sensitivity.registry.apply`)."""
-    from replicate.studies.sensitivity.registry import apply
-
-    return apply(cfg, overrides)
 
 
 def _designs() -> list[tuple[str, str | None]]:

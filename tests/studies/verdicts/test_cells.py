@@ -25,6 +25,7 @@ from replicate.paper.report import REFERENCE_DIR
 from replicate.studies.robustness.shard import run_shard
 from replicate.studies.robustness.stats import wilson
 from replicate.studies.robustness.study import MAIN_STUDY
+from replicate.studies.sensitivity import registry as S
 from replicate.studies.verdicts import grid as G
 from replicate.studies.verdicts.cells import TABLE_COLUMNS, claim_table
 from replicate.studies.verdicts.verdict import claim_verdicts
@@ -209,7 +210,7 @@ def test_a_variant_cell_is_evaluated_under_its_configuration(grid, batch_gains, 
     _, sets, cells = grid
     monkeypatch.chdir(tmp_path)
     overrides = {"compare.claim_params.C-VIA-1.band_deg": 0.25}
-    vcfg = cmd.variant_config(CFG, overrides)
+    vcfg = S.apply(CFG, overrides)
     base = G.default_combination(CFG)
     comb = G.variant_combinations(CFG, [("claim_VIA1_band__0.25", "claim_VIA1_band")])[0]
     runs = []

@@ -77,7 +77,7 @@ def test_a_variants_own_run_sets_are_the_runs_it_changes(config):
 
     def changed(name, design_file=default):
         v = _variant(config, name)
-        return cmd.changed_runs(config, cmd.variant_config(config, v.overrides), base,
+        return cmd.changed_runs(config, S.apply(config, v.overrides), base,
                                 design_file)
 
     assert changed("claim_VIA1_band__0.25") == []  # evaluation only
@@ -99,8 +99,7 @@ def test_a_variant_run_set_runs_under_the_registry_apply_of_the_default_config(c
     """The lock-rule variant is the hard case: its run set carries the default combination's
     lock rule as an axis value, but runs under the variant's (timeout)."""
     v = _variant(config, "lock_rule__timeout")
-    vcfg = cmd.variant_config(config, v.overrides)
-    assert vcfg == S.apply(config, v.overrides)
+    vcfg = S.apply(config, v.overrides)
     comb = G.variant_combinations(config, [(v.name, v.choice)])[0]
     rs = G.cell_run_sets(config, comb, [("underactuated", "game_theory")])[
         ("underactuated", "game_theory")]
@@ -134,7 +133,7 @@ def _shell(out: str, program: str, marker: str) -> list[str]:
 def test_the_dag_takes_the_variants_designs_from_the_sensitivity_rules(tmp_path, config):
     """``snakemake -n verdicts`` (shipped config, ``sensitivity_variants: auto``) with a
     synthetic sensitivity table: the flipping variants' cells, their designs made by the
-    sensitivity study's rule, their run sets under registry.apply(config, overrides)."""
+    sensitivity study's rule, their run sets under S.apply(config, overrides)."""
     repo = copy_workflow(ROOT, tmp_path / "repo")
     (repo / "results" / "sensitivity").mkdir(parents=True)
     SENSITIVITY.to_parquet(repo / S.SENSITIVITY_TABLE)

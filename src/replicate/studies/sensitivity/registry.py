@@ -114,6 +114,11 @@ class Choice:
     reason: str
     labels: tuple[str, ...] = ()
 
+    @property
+    def variant_names(self) -> list[str]:
+        """The :attr:`Variant.name` of each alternative, in order."""
+        return [Variant(self.id, label, self.assumption).name for label in self.labels]
+
 
 @dataclass(frozen=True)
 class Variant:
