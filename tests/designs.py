@@ -76,14 +76,31 @@ def _environment() -> dict:
             "env": {k: os.environ.get(k) for k in ENV}}
 
 
-def _sources_digest() -> str:
+def _sources_digest(modules=MODULES) -> str:
+    """SHA-256 of the source closure of ``modules`` (paths and contents)."""
     from replicate.sources import PACKAGE_ROOT, module_sources
 
     h = hashlib.sha256()
-    for path in sorted(module_sources(*MODULES)):
+    for path in sorted(module_sources(*modules)):
         h.update(b"\0".join([b"", str(path.relative_to(PACKAGE_ROOT)).encode(),
                              path.read_bytes()]))
     return h.hexdigest()
+
+
+def _stored(path: Path, compute, to_store=lambda value: value):
+    """``(value, loaded)``: the value pickled at ``path``, or ``compute()`` pickled there
+    (as ``to_store(value)``, written atomically) under the file lock, so that the two
+    workers compute it once."""
+    with _locked(path):
+        if path.is_file():
+            with open(path, "rb") as fh:
+                return pickle.load(fh), True
+        value = compute()
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        with open(tmp, "wb") as fh:
+            pickle.dump(to_store(value), fh)
+        os.replace(tmp, path)
+        return value, False
 
 
 def design_key(phase: str, params: dict, arm_params, **kwargs) -> str:
@@ -107,18 +124,11 @@ def quasi_lpv_design(phase: str, params: dict, arm_params=None, *, with_infimum=
     if variant is not None:
         kwargs["variant"] = variant
     path = cache_dir() / f"quasi_lpv-{phase}-{design_key(phase, params, arm_params, **kwargs)}"
-    path = path.with_suffix(".pickle")
-    with _locked(path):
-        if path.is_file():
-            with open(path, "rb") as fh:
-                d = pickle.load(fh)
-        else:
-            d = quasi_lpv.design(phase, params, arm_params, **kwargs)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            with open(tmp, "wb") as fh:
-                pickle.dump(dataclasses.replace(d, model=None), fh)
-            os.replace(tmp, path)
-            return d
+    d, loaded = _stored(path.with_suffix(".pickle"),
+                        lambda: quasi_lpv.design(phase, params, arm_params, **kwargs),
+                        lambda d: dataclasses.replace(d, model=None))
+    if not loaded:
+        return d
     return dataclasses.replace(d, model=quasi_lpv.build_model(d.spec, arm_params)[0])
 
 
@@ -127,21 +137,8 @@ def cached_call(fn, *args, modules: tuple[str, ...], **kwargs):
     key is the pickled arguments, the source closure of ``modules`` (where ``fn`` and what
     it calls live), the libraries and the BLAS settings. ``fn`` must return a picklable
     value."""
-    from replicate.sources import PACKAGE_ROOT, module_sources
-
     h = hashlib.sha256(pickle.dumps((fn.__module__, fn.__qualname__, args, kwargs)))
-    for path in sorted(module_sources(*modules)):
-        h.update(b"\0".join([b"", str(path.relative_to(PACKAGE_ROOT)).encode(),
-                             path.read_bytes()]))
+    h.update(_sources_digest(modules).encode())
     h.update(json.dumps(_environment(), sort_keys=True).encode())
     path = cache_dir() / f"call-{fn.__qualname__}-{h.hexdigest()}.pickle"
-    with _locked(path):
-        if path.is_file():
-            with open(path, "rb") as fh:
-                return pickle.load(fh)
-        value = fn(*args, **kwargs)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        with open(tmp, "wb") as fh:
-            pickle.dump(value, fh)
-        os.replace(tmp, path)
-        return value
+    return _stored(path, lambda: fn(*args, **kwargs))[0]
