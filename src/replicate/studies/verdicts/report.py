@@ -110,9 +110,8 @@ def _by_axis(table, heads: list[str]) -> list[str]:
     """The headline claims' holds / completed pooled over each value of each axis (over
     the grid's cells) and of each choice of the fractional axis (its variants' cells and the
     default cell)."""
-    import pandas as pd
-
     from replicate.studies.verdicts.grid import AXES
+    from replicate.studies.verdicts.verdict import choice_cells
 
     L = ["Holds / completed plants of the headline claims, pooled over the cells with each "
          "value of each axis (a cell repeats a run set where the axis does not reach it):", "",
@@ -124,13 +123,9 @@ def _by_axis(table, heads: list[str]) -> list[str]:
     for c in heads:
         t, tv = grid[grid["claim"] == c], var[var["claim"] == c]
         parts = [(a, t.groupby(a, sort=False)[["holds", "completed"]].sum()) for a in AXES]
-        if not tv.empty:  # a choice: the default cell and its variants' cells (A-VER-2)
-            base = tv.iloc[0][list(AXES)]
-            ref = t[(t[list(AXES)] == base).all(axis=1)].assign(variant="default")
-            for ch, g in tv.groupby("choice", sort=False):
-                both = pd.concat([ref, g])
-                parts.append((ch, both.groupby("variant", sort=False)[
-                    ["holds", "completed"]].sum()))
+        # a choice: the default cell and its variants' cells (A-VER-2)
+        parts += [(ch, g.groupby("variant", sort=False)[["holds", "completed"]].sum())
+                  for ch, g in choice_cells(t, tv)]
         for a, g in parts:
             cells = [f"{v}: {int(r.holds)} / {int(r.completed)}"
                      + (f" ({r.holds / r.completed:.2f})" if r.completed else "")

@@ -48,6 +48,7 @@ from replicate.studies.verdicts.grid import AXES
 from replicate.theory.statistics import wilson
 
 __all__ = ["CELL_CLASSES", "wilson", "percentile_range", "cell_class", "robust_verdict",
+           "choice_cells",
            "claim_verdicts", "number_verdicts"]
 
 CELL_CLASSES = ("holds", "fails", "mixed", "not evaluated")
@@ -87,7 +88,6 @@ def robust_verdict(cells, confidence: float = 0.95) -> str:
     """The verdict of one claim over its cells (a table with the :data:`AXES` columns,
     ``holds`` and ``completed``, and optionally ``variant`` and ``choice``; rules 2-6 of the
     module)."""
-    import pandas as pd
 
     cls = [cell_class(int(h), int(n), confidence)
            for h, n in zip(cells["holds"], cells["completed"], strict=True)]
@@ -106,15 +106,28 @@ def robust_verdict(cells, confidence: float = 0.95) -> str:
              if (h := _split(grid, axis))]
     grid_decided = bool(hangs) or grid.empty or grid["_cls"].nunique() == 1 and (
         grid["_cls"].iloc[0] in ("holds", "fails"))
-    if grid_decided and not var.empty:
-        base = var.iloc[0][list(AXES)]
-        ref = grid[(grid[list(AXES)] == base).all(axis=1)].assign(variant="default")
-        for choice, g in var.groupby("choice", sort=False):
-            if h := _split(pd.concat([ref, g]), "variant"):
+    if grid_decided:
+        for choice, g in choice_cells(grid, var):
+            if h := _split(g, "variant"):
                 hangs.append(f"hangs on {choice} (holds with {', '.join(map(str, h))})")
     if hangs:
         return "; ".join(hangs)
     return "depends on the plant"
+
+
+def choice_cells(grid, variants):
+    """``(choice, cells)`` for each choice of the fractional axis (A-VER-2): the default
+    combination's cell of ``grid`` (``variant`` = ``"default"``) with the cells of that
+    choice's variants in ``variants`` (tables with the :data:`AXES` columns, ``variant`` and
+    ``choice``; the variants' cells share the default combination's axes)."""
+    import pandas as pd
+
+    if variants.empty:
+        return []
+    base = variants.iloc[0][list(AXES)]
+    ref = grid[(grid[list(AXES)] == base).all(axis=1)].assign(variant="default")
+    return [(choice, pd.concat([ref, g]))
+            for choice, g in variants.groupby("choice", sort=False)]
 
 
 def _split(ev, axis: str) -> list:
