@@ -4,13 +4,18 @@
 
 from snakemake.utils import min_version, validate
 
+from replicate.config import schema_json
+
 min_version("8.0")
 
 
 configfile: "config/config.yaml"
 
 
-validate(config, "config/schema.yaml")
+# config/schema.yaml (descriptions and defaults), given to validate as its JSON rendering,
+# kept in .snakemake/replicate/ on the YAML's hash: Snakemake reads JSON in milliseconds and
+# the 72 kB YAML in 0.4 s at each parse (issue 24)
+validate(config, schema_json(workflow.basedir))
 
 
 report: "workflow/report/workflow.rst"

@@ -28,6 +28,8 @@ from replicate.theory.transition import read_transition
 __all__ = [
     "ConfigError",
     "SCHEMA",
+    "parse_cache_dir",
+    "schema_json",
     "load_config",
     "validate_config",
     "merge",
@@ -39,6 +41,49 @@ __all__ = [
 SCHEMA = "config/schema.yaml"
 """The configuration schema, relative to the workflow root: structure, descriptions and
 every default (applied by Snakemake's ``validate``, or by :func:`load_config`)."""
+
+
+def parse_cache_dir(workdir=".") -> Path:
+    """Where the workflow keeps what its parse computes, on its inputs' hash: the folder
+    that ``REPLICATE_PARSE_CACHE`` names, else ``<workdir>/.snakemake/replicate`` (issue 24;
+    the tests share one folder between their copies of the workflow)."""
+    import os
+
+    named = os.environ.get("REPLICATE_PARSE_CACHE")
+    return Path(named) if named else Path(workdir) / ".snakemake" / "replicate"
+
+
+def schema_json(root=".", cache_dir=None) -> str:
+    """The path of the schema ``<root>/config/schema.yaml`` rendered as JSON, for
+    Snakemake's ``validate``: the same schema (descriptions and defaults), which Snakemake
+    reads as JSON in milliseconds where it takes 0.4 s to read the 72 kB YAML at each parse
+    (issue 24, the no-op rerun). The rendering is kept in ``cache_dir`` (default
+    :func:`parse_cache_dir` of the working directory) under the YAML's SHA-256, so an
+    edited schema is rendered again; where it cannot be written, the YAML itself.
+
+    >>> import json
+    >>> with open(schema_json(cache_dir=__import__("tempfile").mkdtemp())) as fh:
+    ...     json.load(fh)["properties"]["seed"]["type"]
+    'integer'
+    """
+    import hashlib
+    import json
+    import os
+
+    from replicate.core.io import read_yaml
+
+    yaml_path = Path(root) / SCHEMA
+    digest = hashlib.sha256(yaml_path.read_bytes()).hexdigest()
+    out = Path(cache_dir if cache_dir is not None else parse_cache_dir()) / f"schema-{digest}.json"
+    if not out.is_file():
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            tmp = out.with_name(f"{out.name}.{os.getpid()}.tmp")
+            tmp.write_text(json.dumps(read_yaml(yaml_path)), encoding="utf-8")
+            os.replace(tmp, out)  # atomic: a concurrent parse reads none or all of it
+        except OSError:
+            return str(yaml_path.resolve())
+    return str(out.resolve())
 
 
 def _fail(key, value, rule, why: str | None = None):
@@ -57,19 +102,19 @@ def load_config(root=None, overrides: dict | None = None) -> dict:
     >>> cfg["markov"]["padding"], cfg["simulation"]["Ts"]
     ('hold', 0.005)
     """
-    import yaml
     from snakemake.utils import validate
+
+    from replicate.core.io import read_yaml
 
     if root is None:
         from replicate.arm.model import data_dir
 
         root = data_dir().parent
     root = Path(root)
-    with open(root / "config" / "config.yaml") as fh:
-        cfg = yaml.safe_load(fh)
+    cfg = read_yaml(root / "config" / "config.yaml")
     if overrides:
         cfg = merge(cfg, overrides)
-    validate(cfg, str(root / SCHEMA))
+    validate(cfg, schema_json(root, parse_cache_dir(root)))
     return cfg
 
 
@@ -89,12 +134,12 @@ def validate_config(cfg: dict, root) -> dict:
     for a complete configuration, e.g. a variant of the validated one; the schema is read
     once per root. ``ConfigError`` names the key and the value."""
     import jsonschema
-    import yaml
+
+    from replicate.core.io import read_yaml
 
     root = Path(root)
     if root not in _VALIDATORS:
-        with open(root / SCHEMA) as fh:
-            _VALIDATORS[root] = jsonschema.Draft202012Validator(yaml.safe_load(fh))
+        _VALIDATORS[root] = jsonschema.Draft202012Validator(read_yaml(root / SCHEMA))
     error = jsonschema.exceptions.best_match(_VALIDATORS[root].iter_errors(cfg))
     if error is not None:
         key = ".".join(str(p) for p in error.absolute_path) or "(top level)"

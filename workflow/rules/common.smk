@@ -20,7 +20,7 @@ from replicate.cli import command_function
 from replicate.commands.common import key_file_args  # KEY=FILE arguments, shell-quoted
 from replicate.commands import verdicts as VC
 from replicate.commands.verdicts import cell_gains, run_set_gains
-from replicate.config import check_config, validate_config
+from replicate.config import check_config, parse_cache_dir, validate_config
 from replicate.paper.reference import REFERENCE_FILES
 from replicate.sources import PACKAGE_ROOT, command_sources
 
@@ -65,7 +65,7 @@ def _package_digest():
 
 
 PACKAGE_DIGEST = _package_digest()
-CHECKS_DIR = os.environ.get("REPLICATE_PARSE_CACHE") or os.path.join(".snakemake", "replicate")
+CHECKS_DIR = str(parse_cache_dir())
 """Parse-time results cached on their inputs' hash (issue 24: the no-op rerun parses the
 workflow; the static import analysis and the variants' validation were most of it). In
 the workspace's .snakemake/ unless REPLICATE_PARSE_CACHE names a folder (the tests share

@@ -142,12 +142,12 @@ def _label(value) -> str:
 
 def load_registry(path) -> list[Choice]:
     """Read ``docs/choices.yaml``; ``ConfigError`` naming the entry and field if malformed."""
-    import yaml
+    from replicate.core.io import read_yaml
 
     path = Path(path)
     if not path.is_file():
         raise ConfigError(REGISTRY_KEY, str(path), "an existing registry file")
-    data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    data = read_yaml(path)
     entries = data.get("choices") if isinstance(data, dict) else None
     if not isinstance(entries, list) or not entries:
         raise ConfigError(REGISTRY_KEY, str(path), "a YAML mapping with a non-empty 'choices' list")
