@@ -15,9 +15,11 @@ every engine. ``p`` is a *parameter row*: any sequence indexed as
 :data:`PARAMETER_ROW` (``ArmParameters.row`` or a row of
 :func:`replicate.simulation.batch_integrator.parameter_rows`).
 
-numba note: the compiled integrator caches its machine code on disk and checks only its own
-file's timestamp; after editing this module, remove ``src/replicate/simulation/__pycache__``
-(or touch ``batch_integrator.py``) so the cache is rebuilt.
+This module does not import numba (0.3 s at each start of a job that never compiles): the
+compiled integrator registers :data:`JITABLE` with numba itself. numba note: the compiled
+integrator caches its machine code on disk and checks only its own file's timestamp; after
+editing this module, remove ``src/replicate/simulation/__pycache__`` (or touch
+``batch_integrator.py``) so the cache is rebuilt.
 
 Examples
 --------
@@ -34,21 +36,14 @@ Examples
 
 from __future__ import annotations
 
-try:  # numba is optional at import time; compiled callers need these to be jitable
-    from numba.extending import register_jitable
-except ImportError:  # pragma: no cover - numba is a declared dependency
-    def register_jitable(fn):
-        return fn
-
-__all__ = ["PARAMETER_ROW", "inertia_entries", "coriolis_coefficients", "coriolis_entries",
-           "accelerations"]
+__all__ = ["PARAMETER_ROW", "JITABLE", "inertia_entries", "coriolis_coefficients",
+           "coriolis_entries", "accelerations"]
 
 PARAMETER_ROW = ("m1", "m2", "m3", "I1", "I2", "I3", "L1", "L2", "lc1", "lc2", "lc3",
                  "F1", "F2", "F3")
 """The entries of a parameter row read here (SI units, Table I)."""
 
 
-@register_jitable
 def inertia_entries(cos2, cos3, cos23, p):
     """The six distinct entries ``(M11, M12, M13, M22, M23, M33)`` of M(q) (Appendix).
 
@@ -82,7 +77,6 @@ def inertia_entries(cos2, cos3, cos23, p):
     return m11, m12, m13, m22, m23, m33
 
 
-@register_jitable
 def coriolis_coefficients(s2, s3, s23, p):
     """The three position factors ``(a, b, c)`` of C(q, dq) (Christoffel form).
 
@@ -97,7 +91,6 @@ def coriolis_coefficients(s2, s3, s23, p):
     return a, b, c
 
 
-@register_jitable
 def coriolis_entries(a, b, c, d1, d2, d3):
     """The eight non-zero entries ``(C11, C12, C13, C21, C22, C23, C31, C32)`` of C(q, dq);
     ``C33 = 0``. C13 reads ``q3`` and C31 multiplies by ``dq2`` (A-MODEL-3)."""
@@ -107,7 +100,6 @@ def coriolis_entries(a, b, c, d1, d2, d3):
             b * d1 + c * d2, c * (d1 + d2))  # C31: dq2, not the printed dq3
 
 
-@register_jitable
 def accelerations(cos2, cos3, cos23, s2, s3, s23, d1, d2, d3, t1, t2, t3, p):
     """``M^-1 (tau - C dq - F dq)`` of eq. (1) with G = 0 (A-MODEL-2): the free arm's joint
     accelerations under joint torque ``(t1, t2, t3)``, by a cofactor solve of the symmetric
@@ -125,3 +117,8 @@ def accelerations(cos2, cos3, cos23, s2, s3, s23, d1, d2, d3, t1, t2, t3, p):
     return ((k11 * r1 + k12 * r2 + k13 * r3) / det,
             (k12 * r1 + k22 * r2 + k23 * r3) / det,
             (k13 * r1 + k23 * r2 + k33 * r3) / det)
+
+
+JITABLE = (inertia_entries, coriolis_coefficients, coriolis_entries, accelerations)
+"""The functions compiled code calls, which :mod:`replicate.simulation.batch_integrator`
+registers with ``numba.extending.register_jitable`` (each calls only the ones before it)."""

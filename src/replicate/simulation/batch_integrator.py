@@ -42,7 +42,10 @@ except ImportError:  # pragma: no cover - numba is a declared dependency
     def register_jitable(fn):
         return fn
 
-from replicate.arm.kernel import PARAMETER_ROW, accelerations
+from replicate.arm.kernel import JITABLE, PARAMETER_ROW, accelerations
+
+for _fn in JITABLE:  # the kernel, callable from compiled code (it does not import numba)
+    register_jitable(_fn)
 
 __all__ = ["ENGINES", "PARAMETER_LAYOUT", "LOCK_LAYOUT", "parameter_rows", "integrate",
            "default_engine"]
