@@ -28,14 +28,33 @@ need it skip, visibly, when it is absent (e.g. on a bare clone)."""
 _CONFIG = load_config(ROOT)
 
 
+SPREAD = ("tests/test_workflow.py", "tests/studies/robustness/test_robustness_workflow.py",
+          "tests/studies/sensitivity/test_sensitivity_workflow.py")
+"""Test files whose tests the two workers share out one by one: each test runs Snakemake in
+its own copy of the workflow and shares nothing but the session's complete run."""
+
+
 def pytest_collection_modifyitems(items):
-    """The README's commands run in one fixed workspace (tests/test_readme.py), so every
-    test that uses it runs on the same xdist worker (``--dist loadgroup`` in
-    pyproject.toml). The tests of the complete run need no group: the run is kept on disk
-    and made or updated under a lock (fixture ``clean_run``), so the two workers share it."""
+    """The tests of one file run on one xdist worker (``--dist loadgroup`` in
+    pyproject.toml), so that a module-scoped fixture (a batch of simulations, a grid of
+    designs) is made once, not once on each worker; only the files of :data:`SPREAD` are
+    shared out test by test. The README's commands run in one fixed workspace
+    (tests/test_readme.py), so every test that uses it runs on the same worker. The tests of
+    the complete run need no group: the run is kept on disk and made or updated under a lock
+    (fixture ``clean_run``), so the two workers share it."""
     for item in items:
         if "readme_workspace" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.xdist_group("readme"))
+            continue
+        path = Path(str(item.fspath)).resolve()
+        rel = path.relative_to(ROOT).as_posix() if path.is_relative_to(ROOT) else str(path)
+        if rel not in SPREAD:
+            item.add_marker(pytest.mark.xdist_group(rel))
+    # The longest first (``--no-loadscope-reorder`` in pyproject.toml keeps this order):
+    # xdist's default order, the groups with the most tests first, left the single Snakemake
+    # tests of SPREAD, the longest of all, to the end, and one worker alone for the last
+    # 40 s. The tests marked slow (and the groups holding one) go first, in file order.
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -121,7 +140,10 @@ def clean_run(tmp_path_factory) -> Path:
     configuration, data and package into it (:func:`tests.workspace.sync_workflow`:
     changed files are newer than their outputs): Snakemake reruns exactly the jobs whose
     code, parameters or inputs changed, which the rerun tests of tests/test_workflow.py
-    check. The run starts from nothing when there is none kept (a fresh clone, CI), when
+    check. When the sync changes no file of a completed kept run (the other worker brought
+    it up to date, or nothing changed since the last session), that run is skipped: it
+    would schedule nothing (test_noop_rerun_schedules_nothing checks a no-op rerun). The
+    run starts from nothing when there is none kept (a fresh clone, CI), when
     ``REPLICATE_CLEAN_RUN=1``, or when bringing the kept one up to date fails (then a
     failure of the fresh run fails the tests). The session works on its own copy."""
     CLEAN_RUN.mkdir(parents=True, exist_ok=True)
@@ -130,16 +152,25 @@ def clean_run(tmp_path_factory) -> Path:
         import fcntl
 
         fcntl.flock(lock, fcntl.LOCK_EX)  # one session at a time brings it up to date
-        fresh = (os.environ.get("REPLICATE_CLEAN_RUN") == "1"
-                 or not (CLEAN_RUN / "complete").is_file())
-        (CLEAN_RUN / "complete").unlink(missing_ok=True)
-        proc, seconds = _complete_run(kept, fresh)
-        if proc.returncode != 0 and not fresh:
-            fresh = True
+        from tests.workspace import small_study, sync_workflow
+
+        marker = CLEAN_RUN / "complete"
+        state = marker.read_text() if marker.is_file() else None
+        fresh = os.environ.get("REPLICATE_CLEAN_RUN") == "1" or state is None
+        marker.unlink(missing_ok=True)  # (a crash from here on leaves no marker: fresh)
+        if not fresh and not sync_workflow(ROOT, kept, small_study):
+            # brought up to date since the repository's files last changed (by the other
+            # xdist worker, or an earlier session): the run would schedule nothing
+            seconds = 0.0
+            marker.write_text(state)
+        else:
             proc, seconds = _complete_run(kept, fresh)
-        assert proc.returncode == 0, proc.out[-5000:]
-        _prune(kept)
-        (CLEAN_RUN / "complete").write_text("fresh\n" if fresh else "updated\n")
+            if proc.returncode != 0 and not fresh:
+                fresh = True
+                proc, seconds = _complete_run(kept, fresh)
+            assert proc.returncode == 0, proc.out[-5000:]
+            _prune(kept)
+            marker.write_text("fresh\n" if fresh else "updated\n")
         repo = tmp_path_factory.mktemp("clean_run") / "repo"
         shutil.copytree(kept, repo, symlinks=True)  # copy2 keeps the modification times
     (repo / "run_time_s").write_text(f"{seconds:.1f}\n")

@@ -18,9 +18,11 @@ The virtual environment takes a minute or more to install, so the workspace is k
 ``.cache/readme-workspace/`` of the repository and its ``.venv`` is reused while the SHA-256
 of the project's runtime dependencies and the Python version is the one it was built for;
 a changed dependency gives a new, empty environment (``REPLICATE_FRESH_VENV=1`` forces
-one). Everything else in the workspace is replaced by the session's complete run, and the
-first command (with its ``pip install -e .``) runs in every session (one session at a time
-per checkout: the workspace is not per session).
+one). Everything else in the workspace is replaced by the session's complete run. The first
+command (with its ``pip install -e .``, 15-20 s) runs again when ``pyproject.toml``, the
+command or the environment's dependencies changed since it last ran there (a fresh clone
+and CI always run it); its ``snakemake --cores 2`` part runs in every session as a README
+command of its own (one session at a time per checkout: the workspace is not per session).
 
 The report test opens ``report.html`` (built by the README's report command) in headless
 Chromium over the DevTools protocol, collects console errors and uncaught exceptions, and
@@ -122,6 +124,18 @@ def _venv_key() -> str:
     return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()[:16]
 
 
+def _install_key(venv_key: str) -> str:
+    """SHA-256 of what the first Quick start command's ``pip install -e .`` is a function
+    of: the environment's dependencies (``venv_key``), ``pyproject.toml`` (the package's
+    metadata, entry points and package data) and the command itself. The editable install
+    maps the package to the workspace's ``src/``, whose contents each session replaces, so
+    an install made for the same key stays valid."""
+    h = hashlib.sha256(venv_key.encode())
+    h.update((ROOT / "pyproject.toml").read_bytes())
+    h.update(QUICK_START.encode())
+    return h.hexdigest()[:16]
+
+
 def user_env() -> dict:
     """A user's shell: nothing of the test environment (its venv, PYTHONPATH, profile)."""
     env = {k: v for k, v in os.environ.items()
@@ -157,12 +171,14 @@ def readme_workspace(clean_run) -> Path:
     if shutil.which("python3", path=user_env()["PATH"]) is None:
         pytest.skip("no python3 on the PATH: the Quick start cannot be run here")
     ws, key = WORKSPACE, _venv_key()
-    key_file = ws / ".venv-dependencies"
+    key_file, installed_file = ws / ".venv-dependencies", ws / ".quick-start-installed"
     keep = (os.environ.get("REPLICATE_FRESH_VENV") != "1" and key_file.is_file()
             and key_file.read_text() == key)
+    installed = _install_key(key)
+    kept = (".venv", key_file.name, installed_file.name, "quick_start.log")
     if ws.exists():
         for child in ws.iterdir():
-            if not (keep and child.name in (".venv", key_file.name)):
+            if not (keep and child.name in kept):
                 shutil.rmtree(child) if child.is_dir() and not child.is_symlink() else (
                     child.unlink())
     shutil.copytree(clean_run, ws, symlinks=True, dirs_exist_ok=True)  # keeps the mtimes
@@ -173,10 +189,14 @@ def readme_workspace(clean_run) -> Path:
                             ignore=shutil.ignore_patterns("__pycache__", ".*", "*.pyc"))
         else:
             shutil.copy2(src, ws / name)
+    if keep and installed_file.is_file() and installed_file.read_text() == installed:
+        return ws  # installed by an earlier session from the same pyproject.toml
+    installed_file.unlink(missing_ok=True)
     proc = run_shell(ws, QUICK_START, activate=False)
     (ws / "quick_start.log").write_text(proc.out)
     assert proc.returncode == 0, proc.out[-5000:]
     key_file.write_text(key)
+    installed_file.write_text(installed)
     return ws
 
 

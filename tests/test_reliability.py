@@ -396,20 +396,22 @@ def test_compare_control_case_succeeds(root, tmp_path, capsys):
 )
 def test_quasi_lpv_solver_trouble_exits_1_without_gains(config, tmp_path, capsys, extra,
                                                         match):
-    """An LMI solve that is infeasible, hits its iteration limit or is inaccurate."""
-    params = dict(config["quasi_lpv"]["AAA"], solver=config["quasi_lpv"]["solver"],
+    """An LMI solve that is infeasible, hits its iteration limit or is inaccurate. On the
+    smallest design, APA_l's (the error path is the same for every phase; cvxpy took 5 s
+    to build AAA's literal program for Clarabel)."""
+    params = dict(config["quasi_lpv"]["APA_l"], solver=config["quasi_lpv"]["solver"],
                   seed=config["seed"])
     params.update(extra)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # cvxpy's "Solution may be inaccurate" and the like
-        status, _, err = run_cli(["synth-quasi-lpv", "--phase", "AAA", "--params",
+        status, _, err = run_cli(["synth-quasi-lpv", "--phase", "APA_l", "--params",
                                   json.dumps(params), "--arm", ARM,
-                                  "--out", tmp_path / "AAA.parquet"], capsys)
+                                  "--out", tmp_path / "APA_l.parquet"], capsys)
     assert status == 1
-    assert "error: quasi-LPV AAA" in err
+    assert "error: quasi-LPV APA_l" in err
     assert re.search(match, err), err
     assert "settings {" in err
-    _no_output(tmp_path, "AAA.parquet")
+    _no_output(tmp_path, "APA_l.parquet")
 
 
 def test_quasi_lpv_bad_params(config, tmp_path, capsys):

@@ -8,12 +8,14 @@ fixture ``clean_run``) is shared by the rerun, report, regression, failure and
 interruption tests (and by tests/test_readme.py); the interrupted-and-resumed runs of a few
 targets are compared with it (two independent runs of a job give the same results).
 
-The fast tests (``snakemake -n`` with a bad configuration, ``--lint``) need no run; the
-others are marked ``slow`` (the complete workflow takes about half a minute on 2 cores).
+The fast tests (bad configurations, in this process and a few through ``snakemake -n``;
+``--lint``) need no run; the others are marked ``slow`` (the complete workflow takes about
+half a minute on 2 cores).
 """
 
 from __future__ import annotations
 
+import base64
 import os
 import re
 import signal
@@ -30,7 +32,7 @@ import yaml
 from replicate.core import io
 from replicate.core import vocabulary as V
 from replicate.core.vocabulary import l2gain_outputs, robustness_outputs
-from tests.workspace import copy_workflow, run_snakemake, workflow_env
+from tests.workspace import copy_workflow, parse_time_error, run_snakemake, workflow_env
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_TIMEOUT = 900  # s, one complete run (about 2 min expected)
@@ -193,7 +195,29 @@ BAD_CONFIGS = {
 }
 
 
+def _assert_names(out: str, expected) -> None:
+    for text in expected:  # a string, or a tuple of alternatives (schema or check_config)
+        alternatives = text if isinstance(text, tuple) else (text,)
+        assert any(a in out for a in alternatives), f"{text!r} not in:\n{out[-3000:]}"
+
+
 @pytest.mark.parametrize("case", sorted(BAD_CONFIGS))
+def test_bad_config_is_rejected_naming_key_value_and_rule(fresh_copy, case):
+    """The parse's two checks (schema, then check_config) reject each bad configuration
+    with its key, value and rule (in this process: tests.workspace.parse_time_error)."""
+    cfg, data_file, expected = BAD_CONFIGS[case]
+    if data_file:
+        (fresh_copy / data_file[0]).write_text(data_file[1])
+    _assert_names(parse_time_error(fresh_copy, cfg), expected)
+
+
+THROUGH_SNAKEMAKE = ("plant_kind", "negative_inertia", "Ts_not_dividing")
+"""Bad configurations also given to Snakemake itself: one the schema rejects, one that
+check_config rejects in the data file it names, one in a relation between two keys (a
+Snakemake start costs 1.5 s: the others are checked in this process, as above)."""
+
+
+@pytest.mark.parametrize("case", THROUGH_SNAKEMAKE)
 def test_bad_config_fails_at_dag_build(fresh_copy, tmp_path, case):
     """``snakemake -n`` stops before scheduling any job, naming key, value and rule."""
     cfg, data_file, expected = BAD_CONFIGS[case]
@@ -202,10 +226,7 @@ def test_bad_config_fails_at_dag_build(fresh_copy, tmp_path, case):
     proc = smk(fresh_copy, "-n", "--cores", "2", "--configfile", override(tmp_path, cfg),
                timeout=300)
     assert proc.returncode != 0, proc.out[-2000:]
-    for text in expected:  # a string, or a tuple of alternatives (schema or check_config)
-        alternatives = text if isinstance(text, tuple) else (text,)
-        assert any(a in proc.out for a in alternatives), \
-            f"{text!r} not in:\n{proc.out[-3000:]}"
+    _assert_names(proc.out, expected)
     assert "Job stats" not in proc.out  # no DAG was built, so nothing ran
     assert not (fresh_copy / "results").exists() and not (fresh_copy / "logs").exists()
 
@@ -458,12 +479,15 @@ def test_failing_synthesis_leaves_no_output_and_keep_going_finishes_the_rest(don
     """A Riccati iteration cap of 1 fails markov_gains; the independent Table I still runs.
 
     Setting: the complete run with Tables I and III deleted (Table I is independent work,
-    Table III needs the Markov gains) and markov.riccati_max_iter = 1.
+    Table III needs the Markov gains) and markov.riccati_max_iter = 1; the run asks for
+    the two tables (the whole workflow would also start the Markov readings' four designs,
+    which fail in the same way: 5 s more, issue 24).
     """
-    for n, ext in ((1, "csv"), (1, "md"), (3, "csv"), (3, "md")):
-        (done_copy / f"results/tables/table{n}.{ext}").unlink()
+    tables = [f"results/tables/table{n}.{ext}" for n in (1, 3) for ext in ("csv", "md")]
+    for rel in tables:
+        (done_copy / rel).unlink()
     cfg = override(tmp_path, {"markov": {"riccati_max_iter": 1}})
-    proc = smk(done_copy, "--cores", "2", "--keep-going", "--configfile", cfg)
+    proc = smk(done_copy, *tables, "--cores", "2", "--keep-going", "--configfile", cfg)
     assert proc.returncode != 0
     log = (done_copy / "logs/markov_gains.log").read_text()
     assert "error: Markov H-infinity synthesis: status 'max_iter' after 1 iterations at " \
@@ -529,18 +553,29 @@ def _incomplete_markers(repo: Path) -> list[Path]:
 # Each signal interrupts a run of a few targets while a job is inside a solve, and a plain
 # rerun completes it; the resumed run is a second, independent run of its jobs, so comparing
 # it with the clean run also checks that two runs give identical results. SIGINT (a user's
-# Ctrl-C) interrupts one job of each kind -- a design of each controller (the quasi-LPV AAA
-# design is the longest, so the interruption falls inside its interior-point solve), two
-# simulations, a figure and a table; SIGTERM the game-theory and Markov syntheses and another
-# quasi-LPV design. (Interrupting the complete workflow, as before, cost a second complete
-# run: the suite's budget, issue 24.)
+# Ctrl-C) interrupts one job of each kind -- a design of each controller, a simulation, a
+# figure and a table -- while the quasi-LPV APA_u design, the longest of these jobs, is
+# inside its interior-point solve (the other jobs, which do not need its gains, finish on
+# the second core meanwhile); SIGTERM the game-theory syntheses, the Markov synthesis and
+# the shortest quasi-LPV design, APA_l. (Interrupting the complete workflow, as before, cost
+# a second complete run; the AAA design, three times as long as APA_u's, or targets
+# downstream of a design, made the rerun wait for it: the suite's budget, issue 24.)
+SNAKEMAKE_SIGTERM_RACE = (
+    "Snakemake 9.27's SIGTERM handler (scheduling/job_scheduler.py, exit_gracefully) takes "
+    "the scheduler's non-reentrant lock, which the main thread holds while it registers a "
+    "finished job's outputs: a SIGTERM in that window hangs Snakemake for good "
+    "(benchmarks/snakemake_sigterm_race.py reproduces it; docs/assumptions.md, A-REL-3). "
+    "The test signals a second after the last job ended, outside that window.")
+"""Why the interruption test waits for a quiet second before it signals (seen once in
+about fifteen SIGTERM runs, when the signal followed a job's end within 0.2 s)."""
+
 INTERRUPTED = {signal.SIGINT: (
     "results/gains/game_theory/AAA.parquet", "results/gains/markov/uarm2.parquet",
-    "results/gains/quasi_lpv/AAA.parquet", "results/trajectories/markov_fault/markovian.parquet",
-    "results/trajectories/fully_actuated/quasi_lpv.parquet", "figures/fig02.pdf",
-    "results/tables/table1.csv"), signal.SIGTERM: (
+    "results/gains/quasi_lpv/APA_u.parquet",
+    "results/trajectories/markov_fault/markovian.parquet",
+    "figures/fig18.pdf", "results/tables/table1.csv"), signal.SIGTERM: (
     *(f"results/gains/game_theory/{p}.parquet" for p in ("AAA", "APA_u", "APA_l")),
-    "results/gains/markov/uarm2.parquet", "results/gains/quasi_lpv/APA_u.parquet")}
+    "results/gains/markov/uarm2.parquet", "results/gains/quasi_lpv/APA_l.parquet")}
 
 
 @pytest.mark.slow
@@ -558,18 +593,33 @@ def test_interrupted_run_resumes_with_plain_rerun(clean_run, tmp_path, sig):
                             preexec_fn=_default_sigint)
     try:
         deadline = time.monotonic() + RUN_TIMEOUT
+        seen, quiet_since = 0, time.monotonic()
         while time.monotonic() < deadline and proc.poll() is None:
             done = [p for p in (repo / "results").rglob("*.parquet")] if (
                 repo / "results").is_dir() else []
-            if len(done) >= 3 and _incomplete_markers(repo):
+            if len(done) != seen:
+                seen, quiet_since = len(done), time.monotonic()
+            # a second after the last job ended (SNAKEMAKE_SIGTERM_RACE): not while
+            # Snakemake registers a finished job's outputs
+            if (len(done) >= 3 and _incomplete_markers(repo)
+                    and time.monotonic() - quiet_since >= 1.0):
                 break
-            time.sleep(0.2)
+            time.sleep(0.1)
         assert proc.poll() is None, "the run finished before it could be interrupted"
+        running = sorted(base64.b64decode(p.name).decode() for p in _incomplete_markers(repo))
         os.killpg(proc.pid, sig)
+        t_signal = time.monotonic()
         try:
             out, _ = proc.communicate(timeout=120)
         except subprocess.TimeoutExpired:
-            pytest.fail(f"snakemake did not exit within 120 s after {sig.name}")
+            os.killpg(proc.pid, signal.SIGKILL)
+            out, _ = proc.communicate()
+            pytest.fail(f"snakemake did not exit within 120 s after {sig.name} "
+                        f"(incomplete outputs when signalled: {running}; see "
+                        f"SNAKEMAKE_SIGTERM_RACE: {SNAKEMAKE_SIGTERM_RACE}); its output:\n"
+                        + out[-4000:])
+        print(f"{sig.name}: exited {time.monotonic() - t_signal:.1f} s after the signal; "
+              f"incomplete outputs when signalled: {running}")
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

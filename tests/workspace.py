@@ -27,7 +27,7 @@ import tempfile
 from pathlib import Path
 
 __all__ = ["WORKFLOW_FILES", "copy_workflow", "sync_workflow", "small_study", "workflow_env",
-           "run_snakemake"]
+           "run_snakemake", "parse_time_error"]
 
 WORKFLOW_FILES = ("Snakefile", "workflow", "config", "data", "docs", "profiles", "src",
                   "README.md")
@@ -137,3 +137,23 @@ def run_snakemake(repo: str | os.PathLike, *args, timeout: float = 900):
                           timeout=timeout)
     proc.out = proc.stdout + proc.stderr
     return proc
+
+
+def parse_time_error(root: str | os.PathLike, overrides: dict) -> str:
+    """The message with which the workflow's parse stops on the configuration
+    ``config/config.yaml`` of ``root`` with ``overrides`` merged in, as ``--configfile``
+    merges them, or ``""`` if it passes: the same two checks the parse runs, in the same
+    order, computed in this process (``Snakefile``: Snakemake's ``validate`` against the
+    schema, applying its defaults; ``workflow/rules/common.smk``: ``check_config``). A
+    Snakemake start costs about 1.5 s; the tests give most bad configurations to this, and a
+    few of each kind to Snakemake itself, to show that the parse runs these checks and stops
+    before any job (issue 24, the suite's budget)."""
+    from snakemake.exceptions import WorkflowError
+
+    from replicate.config import ConfigError, check_config, load_config
+
+    try:
+        check_config(load_config(root, overrides), root)
+    except (WorkflowError, ConfigError) as exc:
+        return str(exc)
+    return ""

@@ -109,11 +109,30 @@ def literal_lmi12_gamma(model, pts, x_min, margin) -> float:
     return float(np.sqrt(g2.value))
 
 
+def _literal_gamma_of_small_model(phase: str, oracle_digest: str) -> float:
+    spec, model, grid = small_model(phase)
+    return literal_lmi12_gamma(model, model.at(grid), spec.x_min, spec.lmi_margin)
+
+
+def kept_literal_gamma(phase: str) -> float:
+    """:func:`literal_lmi12_gamma` of :func:`small_model` ``(phase)`` (6 s in cvxpy), kept
+    between sessions like the tests' designs (tests.designs.cached_call) until the model's
+    or the LMI's code, the libraries or this oracle's own source change."""
+    import hashlib
+    import inspect
+
+    from tests.designs import cached_call
+
+    digest = hashlib.sha256("".join(inspect.getsource(f) for f in (
+        small_model, literal_lmi12_gamma, _literal_gamma_of_small_model)).encode()).hexdigest()
+    return cached_call(_literal_gamma_of_small_model, phase, digest,
+                       modules=(qlpv.__name__, lmi.__name__))
+
+
 @pytest.mark.solver
 def test_reduced_programs_reach_the_optimum_of_lmi12_as_printed():
     spec, model, grid = small_model("APA_l")
-    pts = model.at(grid)
-    want = literal_lmi12_gamma(model, pts, spec.x_min, spec.lmi_margin)
+    want = kept_literal_gamma("APA_l")
     res = xn_iteration.xn_synthesis(model, grid, x_min=spec.x_min, xn_iterations=0,
                                     centre=False, margin=spec.lmi_margin,
                                     options=spec.solver_options)
@@ -153,5 +172,4 @@ def test_both_forms_reach_the_same_x_step_optimum_by_the_schur_method(form):
     res = hsd_ipm.solve(prog, **spec.solver_options)
     assert res.status == "optimal"
     gamma = lmi12_programs.gamma_of(res.x[-1], form)
-    want = literal_lmi12_gamma(model, pts, spec.x_min, spec.lmi_margin)
-    assert gamma == pytest.approx(want, rel=1e-5)
+    assert gamma == pytest.approx(kept_literal_gamma("AAA"), rel=1e-5)

@@ -33,10 +33,12 @@ force on small examples (the test oracle).
 
 Examples
 --------
-One mode is an LTI system: every class gives its H-infinity norm, here ``1/(1-0.5) = 2``:
+One mode is an LTI system: every class gives its H-infinity norm, here ``1/(1-0.5) = 2``
+(the norm to 1e-3 here, with fewer Riccati iterations per gamma than the default: an
+infeasible gamma runs them all, 20 s with the defaults on this scalar example):
 
 >>> cl = ClosedLoopMJLS(A=[[[0.5]]], W=[[[1.0]]], C=[[[1.0]]], D=[[[0.0]]], P=[[1.0]])
->>> round(closed_loop_norm(cl), 3), round(adapted_gain(cl, 200, 200), 3)
+>>> round(closed_loop_norm(cl, rtol=1e-3, max_iter=2000), 2), round(adapted_gain(cl, 200, 200), 3)
 (2.0, 2.0)
 """
 

@@ -23,6 +23,7 @@ from replicate.studies.markov_readings.account import nearest_constant, setup_co
 from replicate.theory import mjls
 from replicate.theory.mjls_lmi import lmi_synthesis
 from replicate.theory.transition import read_transition
+from tests.designs import cached_call
 
 TOOLBOX = "toolbox"
 
@@ -145,11 +146,15 @@ def test_mode_symmetry_is_a_symmetry_of_every_reading(root, markov, transition):
 @pytest.mark.parametrize("name", ["paper", TOOLBOX, "toolbox_table1", "paper_input",
                                   "zero_padding"])
 def test_each_readings_riccati_gamma_agrees_with_its_lmi_gamma(root, markov, transition, name):
-    """The coupled-Riccati bisection against the LMI oracle, within 0.5 %, per reading."""
+    """The coupled-Riccati bisection against the LMI oracle, within 0.5 %, per reading
+    (both kept between sessions until their code, the model or the libraries change:
+    tests.designs.cached_call; 3-5 s a reading)."""
     cfg = MR.resolve(markov, name)
     s = _model(root, markov, transition, name).system
-    res = mjls.synthesize(s, gamma_tol=cfg["gamma_bisection_tol"], gamma_max=cfg["gamma_max"])
-    lmi = lmi_synthesis(s, symmetries=[mk.mode_symmetry()])
+    res = cached_call(mjls.synthesize, s, gamma_tol=cfg["gamma_bisection_tol"],
+                      gamma_max=cfg["gamma_max"], modules=(mjls.synthesize.__module__,))
+    lmi = cached_call(lmi_synthesis, s, symmetries=[mk.mode_symmetry()],
+                      modules=(lmi_synthesis.__module__,))
     assert lmi["status"] == "optimal"
     assert abs(res.gamma / lmi["gamma"] - 1) < 0.005
     assert res.info.extra["gamma_lower"] <= lmi["gamma"] * (1 + 1e-4) <= res.gamma * (1 + 2e-4)

@@ -2,11 +2,12 @@
 
 * the default run (the shared ``clean_run``) makes the study: the plants of the fixed seed,
   the contract table, the report section and the figures;
-* a small sharded study through ``snakemake-executor-plugin-cluster-generic`` (each job
-  submitted as a job script, run by a submit command in a bare environment) equals the same
-  study run locally as one shard: the shard jobs are self-contained, and the results depend
-  neither on the shard size nor on the executor (same seed, same plants, same metrics);
-* bad input stops Snakemake before any job, naming the key and the value;
+* the default run's study made again in two shards through
+  ``snakemake-executor-plugin-cluster-generic`` (each job submitted as a job script, run by a
+  submit command in a bare environment) equals the default run's one local shard: the shard
+  jobs are self-contained, and the results depend neither on the shard size nor on the
+  executor (same seed, same plants, same metrics);
+* bad input is rejected naming the key and the value, and stops Snakemake before any job;
 * the SLURM profile names rules of the workflow and gives every job rule its resources.
 """
 
@@ -14,7 +15,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 
 import pandas as pd
 import pytest
@@ -32,15 +32,12 @@ from replicate.core.vocabulary import (
 )
 from replicate.simulation.outcome import OUTCOME_COLUMNS
 from replicate.studies.robustness.study import shard_count
-from tests.batch_gains import SHORT
 from tests.conftest import ROOT
-from tests.workspace import copy_workflow, run_snakemake
+from tests.workspace import copy_workflow, parse_time_error, run_snakemake
 
-SMALL = {"robustness": {"study": {"plants": 4, "shard_size": 2, "item_plants": 2}},
-         "experiments": {"fully_actuated": {"t_end_s": 2.5},
-                         "underactuated": SHORT["underactuated"]}}
-"""A small study (4 plants, 2 shards) on shorter runs (the fault runs keep the 10 s that the
-sensitivity registry, docs/choices.yaml, states as their default)."""
+SHARDED = {"robustness": {"study": {"shard_size": 2}}}
+"""The complete run's study (4 plants, tests.workspace.SMALL_STUDY) in two shards of two
+plants, where the complete run made it in one shard of four."""
 
 TARGETS = [ROBUSTNESS_METRICS_TABLE, *ROBUSTNESS_TABLES.values()]
 
@@ -78,10 +75,15 @@ def test_the_default_run_makes_the_study(clean_run, arm):
 
 
 SUBMIT = """#!/bin/bash
-# The cluster's submit command: record the job, then run its script now, in a bare
-# environment (only PATH, HOME and the copy's package path) from another directory.
+# The cluster's submit command: record the job, start its script in the background in a bare
+# environment (only PATH, HOME and the copy's package path) from another directory, and
+# print a job id at once, as a batch system's submit command returns before the job runs
+# (so that the two shard jobs run side by side); Snakemake sees the job end by the marker
+# files that the job script writes.
 grep -m1 '^# properties' "$1" >> {log}
-cd / && exec env -i PATH="$PATH" HOME="$HOME" PYTHONPATH="$PYTHONPATH" bash "$1"
+(cd / && exec env -i PATH="$PATH" HOME="$HOME" PYTHONPATH="$PYTHONPATH" bash "$1") \\
+  </dev/null >/dev/null 2>&1 &
+echo "job-$!"
 """
 
 
@@ -96,50 +98,67 @@ def _submitted(log) -> list[tuple[str, str]]:
 @pytest.mark.slow
 def test_shards_through_a_cluster_executor_equal_one_local_shard(done_copy, clean_run,
                                                                  tmp_path):
+    """The complete run's study, made again in two shards submitted through a cluster
+    executor, equals the complete run's own: one local shard of the same four plants."""
     pytest.importorskip("snakemake_executor_plugin_cluster_generic")  # test extras
-    small = tmp_path / "small.yaml"
-    small.write_text(yaml.safe_dump(SMALL))
+    sharded = tmp_path / "sharded.yaml"
+    sharded.write_text(yaml.safe_dump(SHARDED))
+    for path in TARGETS:  # the study's tables: made again, through the executor
+        (done_copy / path).unlink()
     log, submit = tmp_path / "submitted.txt", tmp_path / "submit.sh"
     submit.write_text(SUBMIT.replace("{log}", str(log)))
     proc = run_snakemake(done_copy, *TARGETS, "--executor", "cluster-generic",
                          "--cluster-generic-submit-cmd", f"bash {submit}", "--jobs", "2",
-                         "--configfile", small)
+                         # the jobs end within seconds: poll each second, not Snakemake's
+                         # default 10 s (a 10 s wait at each level of the DAG)
+                         "--seconds-between-status-checks", "1", "--configfile", sharded)
     assert proc.returncode == 0, proc.out[-4000:]
     assert _submitted(log) == [("robustness_gather", ""), ("robustness_plants", ""),
                                ("robustness_shard", "1-of-2"), ("robustness_shard", "2-of-2")]
     shard_logs = {p.stem: p.read_text() for p in
                   (done_copy / "logs" / "robustness" / "shard").glob("*-of-2.log")}
     assert "plants 0..1" in shard_logs["1-of-2"] and "plants 2..3" in shard_logs["2-of-2"]
-    # the same study, one local shard, in another copy of the complete run
-    local = tmp_path / "local"
-    shutil.copytree(clean_run, local, symlinks=True)
-    one = tmp_path / "one.yaml"
-    one.write_text(yaml.safe_dump({**SMALL, "robustness": {"study": {
-        **SMALL["robustness"]["study"], "shard_size": 4}}}))
-    proc = run_snakemake(local, *TARGETS, "--cores", "2", "--configfile", one)
-    assert proc.returncode == 0, proc.out[-4000:]
-    a, b = _tables(done_copy), _tables(local)
+    assert [p.stem for p in (clean_run / "logs" / "robustness" / "shard").glob("*.log")] \
+        == ["1-of-1"]
+    a, b = _tables(done_copy), _tables(clean_run)
     for path in a:
         pd.testing.assert_frame_equal(a[path], b[path], obj=path)
     assert len(a[ROBUSTNESS_METRICS_TABLE]) == 4 * len(RUNS)
 
 
+BAD_STUDY_INPUT = {
+    "shard_size_0": ({"robustness": {"study": {"shard_size": 0}}}, "shard_size", "0"),
+    # zero inertia for a possible draw
+    "zero_inertia": ({"robustness": {"parametric": {"I": {"distribution": "uniform",
+                                                          "spread": 1.0}}}},
+                     "robustness.parametric.I.spread", "1.0"),
+    # a -120 % error: a negative mass
+    "negative_mass": ({"robustness": {"parametric": {"m": {"distribution": "normal",
+                                                           "spread": 0.4}}}},
+                      "robustness.parametric.m.spread", "0.4"),
+    "negative_payload": ({"robustness": {"payload": {"low_kg": -0.05}}}, "low_kg", "-0.05"),
+    # an unknown item in a study
+    "unknown_study_item": ({"robustness": {"study": {"item_studies": {"friction": ["colomb"]}}}},
+                           "item_studies", "colomb"),
+    "unknown_item": ({"robustness": {"gravity": {"enabled": True}}}, "robustness", "gravity"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_STUDY_INPUT))
+def test_bad_study_input_is_rejected_naming_key_and_value(fresh_copy, case):
+    """The parse's checks (schema, then check_config) reject each bad study input with its
+    key and value (in this process: tests.workspace.parse_time_error)."""
+    bad, key, value = BAD_STUDY_INPUT[case]
+    out = parse_time_error(fresh_copy, bad)
+    assert key in out and value in out, out
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("bad, key, value", [
-    ({"robustness": {"study": {"shard_size": 0}}}, "shard_size", "0"),
-    ({"robustness": {"parametric": {"I": {"distribution": "uniform", "spread": 1.0}}}},
-     "robustness.parametric.I.spread", "1.0"),            # zero inertia for a possible draw
-    ({"robustness": {"parametric": {"m": {"distribution": "normal", "spread": 0.4}}}},
-     "robustness.parametric.m.spread", "0.4"),            # a -120 % error: a negative mass
-    ({"robustness": {"payload": {"low_kg": -0.05}}}, "low_kg", "-0.05"),  # negative payload
-    ({"robustness": {"study": {"item_studies": {"friction": ["colomb"]}}}},
-     "item_studies", "colomb"),                           # an unknown item in a study
-    ({"robustness": {"gravity": {"enabled": True}}}, "robustness", "gravity"),  # unknown item
-], ids=["shard_size_0", "zero_inertia", "negative_mass", "negative_payload",
-        "unknown_study_item", "unknown_item"])
-def test_bad_study_input_stops_before_any_job(tmp_path, bad, key, value):
+def test_bad_study_input_stops_before_any_job(tmp_path):
     """The check runs at parse time (common.smk: schema, then check_config): Snakemake
-    stops with the key and the value, and no job has run (no results, no logs)."""
+    stops with the key and the value, and no job has run (no results, no logs). One case
+    through Snakemake (a start costs 1.5 s); every case in this process above."""
+    bad, key, value = BAD_STUDY_INPUT["negative_mass"]
     repo = copy_workflow(ROOT, tmp_path / "repo")
     cfg = tmp_path / "bad.yaml"
     cfg.write_text(yaml.safe_dump(bad))
