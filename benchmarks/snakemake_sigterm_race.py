@@ -17,9 +17,10 @@ job is still running (Snakemake then exits after the job, as documented).
 
     python benchmarks/snakemake_sigterm_race.py [--outputs 20000] [--wait 60]
 
-The project's workflow jobs write one or two outputs, so the window is milliseconds wide;
-``tests/test_workflow.py`` hit it once in about fifteen SIGTERM runs when its signal
-followed a job's end within 0.2 s, and now signals after a second without a job ending.
+The project's workflow jobs write one or two outputs, but a job's exit and its registration
+still take up to about a second on a loaded machine: ``tests/test_workflow.py`` hung in about
+one SIGTERM run in five while it signalled 0.2-0.5 s after an output appeared, and now
+signals a second after the last output, when only one long design is left running.
 """
 
 from __future__ import annotations

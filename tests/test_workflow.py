@@ -556,33 +556,37 @@ def _incomplete_markers(repo: Path) -> list[Path]:
 # Ctrl-C) interrupts one job of each kind -- a design of each controller, a simulation, a
 # figure and a table -- while the quasi-LPV APA_u design, the longest of these jobs, is
 # inside its interior-point solve (the other jobs, which do not need its gains, finish on
-# the second core meanwhile); SIGTERM the game-theory syntheses, the Markov synthesis and
-# the shortest quasi-LPV design, APA_l. (Interrupting the complete workflow, as before, cost
-# a second complete run; the AAA design, three times as long as APA_u's, or targets
-# downstream of a design, made the rerun wait for it: the suite's budget, issue 24.)
+# the second core meanwhile); SIGTERM (a batch system's or CI's cancellation) interrupts the
+# same design once the three game-theory syntheses beside it have ended, when Snakemake has
+# nothing left to schedule (SNAKEMAKE_SIGTERM_RACE). (Interrupting the complete workflow, as
+# before, cost a second complete run; the AAA design, three times as long as APA_u's, or
+# targets downstream of a design, made the rerun wait for it: the suite's budget, issue 24.)
 SNAKEMAKE_SIGTERM_RACE = (
     "Snakemake 9.27's SIGTERM handler (scheduling/job_scheduler.py, exit_gracefully) takes "
-    "the scheduler's non-reentrant lock, which the main thread holds while it registers a "
-    "finished job's outputs: a SIGTERM in that window hangs Snakemake for good "
+    "the scheduler's non-reentrant lock, which the main thread holds while it registers "
+    "finished jobs and selects the next ones: a SIGTERM then hangs Snakemake for good "
     "(benchmarks/snakemake_sigterm_race.py reproduces it; docs/assumptions.md, A-REL-3). "
-    "The test signals a second after the last job ended, outside that window.")
-"""Why the interruption test waits for a quiet second before it signals (seen once in
-about fifteen SIGTERM runs, when the signal followed a job's end within 0.2 s)."""
+    "The test signals a second after the last output appeared, when only a long job runs.")
+"""Why the interruption test waits before it signals: with a signal 0.2-0.5 s after a job's
+output appeared, Snakemake hung in about one SIGTERM run in five (the job's exit and its
+registration under the lock take that long on a loaded machine)."""
 
-INTERRUPTED = {signal.SIGINT: (
+INTERRUPTED = {signal.SIGINT: ((
     "results/gains/game_theory/AAA.parquet", "results/gains/markov/uarm2.parquet",
     "results/gains/quasi_lpv/APA_u.parquet",
     "results/trajectories/markov_fault/markovian.parquet",
-    "figures/fig18.pdf", "results/tables/table1.csv"), signal.SIGTERM: (
+    "figures/fig18.pdf", "results/tables/table1.csv"), 2), signal.SIGTERM: ((
     *(f"results/gains/game_theory/{p}.parquet" for p in ("AAA", "APA_u", "APA_l")),
-    "results/gains/markov/uarm2.parquet", "results/gains/quasi_lpv/APA_l.parquet")}
+    "results/gains/quasi_lpv/APA_u.parquet"), 3)}
+"""Each signal's targets, and how many of their outputs (parquet files) exist when it is
+sent."""
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", list(INTERRUPTED), ids=["SIGINT", "SIGTERM"])
 def test_interrupted_run_resumes_with_plain_rerun(clean_run, tmp_path, sig):
     """Kill snakemake (and its jobs) mid-run; a plain ``snakemake --cores 2`` completes."""
-    targets = INTERRUPTED[sig]
+    targets, min_done = INTERRUPTED[sig]
     repo = copy_repo(tmp_path / "repo")
     # SIGINT as a terminal's Ctrl-C finds it: a shell that starts pytest in the background
     # (`cmd &` without job control) leaves SIGINT ignored, and an ignored signal is inherited
@@ -599,12 +603,12 @@ def test_interrupted_run_resumes_with_plain_rerun(clean_run, tmp_path, sig):
                 repo / "results").is_dir() else []
             if len(done) != seen:
                 seen, quiet_since = len(done), time.monotonic()
-            # a second after the last job ended (SNAKEMAKE_SIGTERM_RACE): not while
-            # Snakemake registers a finished job's outputs
-            if (len(done) >= 3 and _incomplete_markers(repo)
+            # a second after the last output appeared (SNAKEMAKE_SIGTERM_RACE): not while
+            # Snakemake registers that job and selects the next
+            if (len(done) >= min_done and _incomplete_markers(repo)
                     and time.monotonic() - quiet_since >= 1.0):
                 break
-            time.sleep(0.1)
+            time.sleep(0.05)
         assert proc.poll() is None, "the run finished before it could be interrupted"
         running = sorted(base64.b64decode(p.name).decode() for p in _incomplete_markers(repo))
         os.killpg(proc.pid, sig)
