@@ -68,19 +68,16 @@ def schema_json(root=".", cache_dir=None) -> str:
     """
     import hashlib
     import json
-    import os
 
-    from replicate.core.io import read_yaml
+    from replicate.core.io import atomic_write, read_yaml
 
     yaml_path = Path(root) / SCHEMA
     digest = hashlib.sha256(yaml_path.read_bytes()).hexdigest()
     out = Path(cache_dir if cache_dir is not None else parse_cache_dir()) / f"schema-{digest}.json"
     if not out.is_file():
         try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-            tmp = out.with_name(f"{out.name}.{os.getpid()}.tmp")
-            tmp.write_text(json.dumps(read_yaml(yaml_path)), encoding="utf-8")
-            os.replace(tmp, out)  # atomic: a concurrent parse reads none or all of it
+            with atomic_write(out) as tmp:  # a concurrent parse reads none or all of it
+                tmp.write_text(json.dumps(read_yaml(yaml_path)), encoding="utf-8")
         except OSError:
             return str(yaml_path.resolve())
     return str(out.resolve())
