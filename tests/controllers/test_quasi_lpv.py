@@ -184,8 +184,21 @@ def test_rate_vertices_and_grid():
 # ------------------------------------------------------------------ paper designs
 @pytest.fixture(scope="module")
 def coarse_results():
-    """The SynthesisResult of the paper's designs on a coarse grid (L = 3)."""
-    return {ph: qlpv.synthesize(ph, phase_params(ph, L=3), ARM) for ph in ("AAA", "APA_l")}
+    """The SynthesisResult of the paper's designs on a coarse grid (L = 3): ``synthesize``
+    on the design made once per set of inputs and sources (tests/designs.py)."""
+    from unittest import mock
+
+    from tests.designs import quasi_lpv_design
+
+    design = qlpv.design
+
+    def kept(phase, params, arm_params, *, with_infimum=True, variant=qlpv.VARIANTS[0]):
+        with mock.patch.object(qlpv, "design", design):  # the cache designs with the original
+            return quasi_lpv_design(phase, params, arm_params, with_infimum=with_infimum,
+                                    variant=variant)
+
+    with mock.patch.object(qlpv, "design", kept):
+        return {ph: qlpv.synthesize(ph, phase_params(ph, L=3), ARM) for ph in ("AAA", "APA_l")}
 
 
 @pytest.fixture(scope="module")

@@ -28,7 +28,8 @@ rule robustness_plants:
         plants=V.ROBUSTNESS_PLANTS,
         item_plants=list(ROB_ITEMS.values()),
     params:
-        cfg=json.dumps(ROB_STUDY, sort_keys=True),
+        # the plants do not depend on the shard size: another size reshards the same plants
+        cfg=json.dumps(R.sampling_section(ROB_STUDY), sort_keys=True),
         item_files=key_file_args(ROB_ITEMS),
     log:
         "logs/robustness/plants.log",

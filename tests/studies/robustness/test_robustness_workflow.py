@@ -2,7 +2,7 @@
 
 * the default run (the shared ``clean_run``) makes the study: the plants of the fixed seed,
   the contract table, the report section and the figures;
-* the default run's study made again in two shards through
+* the default run's study made again in two shards of its plants (not drawn again) through
   ``snakemake-executor-plugin-cluster-generic`` (each job submitted as a job script, run by a
   submit command in a bare environment) equals the default run's one local shard: the shard
   jobs are self-contained, and the results depend neither on the shard size nor on the
@@ -113,8 +113,11 @@ def test_shards_through_a_cluster_executor_equal_one_local_shard(done_copy, clea
                          # default 10 s (a 10 s wait at each level of the DAG)
                          "--seconds-between-status-checks", "1", "--configfile", sharded)
     assert proc.returncode == 0, proc.out[-4000:]
-    assert _submitted(log) == [("robustness_gather", ""), ("robustness_plants", ""),
-                               ("robustness_shard", "1-of-2"), ("robustness_shard", "2-of-2")]
+    # the same plants, resharded: the shard size is no parameter of the plants' job
+    assert _submitted(log) == [("robustness_gather", ""), ("robustness_shard", "1-of-2"),
+                               ("robustness_shard", "2-of-2")]
+    assert ((done_copy / ROBUSTNESS_PLANTS).stat().st_mtime_ns
+            == (clean_run / ROBUSTNESS_PLANTS).stat().st_mtime_ns)
     shard_logs = {p.stem: p.read_text() for p in
                   (done_copy / "logs" / "robustness" / "shard").glob("*-of-2.log")}
     assert "plants 0..1" in shard_logs["1-of-2"] and "plants 2..3" in shard_logs["2-of-2"]

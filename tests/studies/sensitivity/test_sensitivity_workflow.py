@@ -94,8 +94,10 @@ def test_a_small_study_gathers_every_variant_and_reaches_the_report(done_copy, t
     assert (trap["value"] != trap["default_value"]).all()  # the trapezoid moves Table IV
     same = table[table.variant.str.startswith("match") & ~table.quantity.str.startswith("C-")]
     assert (same["value"] == same["default_value"]).all()  # a tolerance moves no number
-    assert planned_outputs(dry_run(done_copy).out) == {"results/comparison.md",
-                                                      "results/comparison_headline.md"}
-    assert smk(done_copy, "--cores", "2").returncode == 0
+    # the next plain run makes the report again, and nothing else (its jobs, as it lists them)
+    rerun = smk(done_copy, "--cores", "2")
+    assert rerun.returncode == 0, rerun.out[-3000:]
+    assert planned_outputs(rerun.out) == {"results/comparison.md",
+                                          "results/comparison_headline.md"}
     assert "Sensitivity to the unstated choices" in (done_copy / "results/comparison.md"
                                                      ).read_text()

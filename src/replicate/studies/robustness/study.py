@@ -56,6 +56,7 @@ __all__ = [
     "RANDOM_ITEMS",
     "MAIN_STUDY",
     "item_section",
+    "sampling_section",
     "study_sections",
     "is_deterministic",
     "shard_count",
@@ -200,7 +201,26 @@ def check_study(rob: dict, arm) -> dict:
         for i, item in enumerate(keep):
             if item not in ITEMS:
                 _fail(f"{key}[{i}]", item, f"one of {list(ITEMS)}")
-    for key in ("plants", "shard_size", "item_plants"):
+    # (no shard_size in a sampling_section: the plants' job does not need it)
+    for key in ("plants", "item_plants", *(k for k in PARTITION_KEYS if k in study)):
         if not (isinstance(study[key], int) and study[key] >= 1):
             _fail(f"robustness.study.{key}", study[key], "an integer >= 1")
     return rob
+
+
+PARTITION_KEYS = ("shard_size",)
+"""Keys of ``robustness.study`` that split the study into jobs and change no result."""
+
+
+def sampling_section(rob: dict) -> dict:
+    """``robustness`` without :data:`PARTITION_KEYS`: what the sampled plants depend on (the
+    parameters of rule ``robustness_plants``, so that another shard size reshards the
+    same plants instead of drawing them again).
+
+    >>> sampling_section({"study": {"plants": 8, "shard_size": 4, "seed": 1}})
+    {'study': {'plants': 8, 'seed': 1}}
+    """
+    out = copy.deepcopy(rob)
+    for key in PARTITION_KEYS:
+        out["study"].pop(key, None)
+    return out
