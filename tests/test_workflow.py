@@ -572,14 +572,15 @@ output appeared, Snakemake hung in about one SIGTERM run in five (the job's exit
 registration under the lock take that long on a loaded machine)."""
 
 INTERRUPTED = {signal.SIGINT: ((
-    "results/gains/game_theory/AAA.parquet", "results/gains/markov/uarm2.parquet",
-    "results/gains/quasi_lpv/APA_u.parquet",
-    "results/trajectories/markov_fault/markovian.parquet",
-    "figures/fig18.pdf", "results/tables/table1.csv"), 2), signal.SIGTERM: ((
+    "results/gains/game_theory/AAA.parquet", "results/gains/quasi_lpv/APA_u.parquet",
+    "results/trajectories/fully_actuated/game_theory.parquet",
+    "results/tables/table1.csv"), 2), signal.SIGTERM: ((
     *(f"results/gains/game_theory/{p}.parquet" for p in ("AAA", "APA_u", "APA_l")),
     "results/gains/quasi_lpv/APA_u.parquet"), 3)}
 """Each signal's targets, and how many of their outputs (parquet files) exist when it is
-sent."""
+sent: the quasi-LPV APA_u design (7.5 s) is still running, the short jobs beside it have
+ended (for SIGINT a design, a run from it and a table; the Markov chain and Fig. 18 were
+here too, and cost 9 s of CPU in the suite for the same check)."""
 
 
 @pytest.mark.slow

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -19,6 +18,8 @@ state = st.tuples(*[angles] * 3, *[rates] * 3)
 
 def _lagrangian_matrices():
     """M and C (Christoffel) of the planar 3-link arm, derived from the kinetic energy."""
+    import sympy as sp  # here, not at collection: 0.8 s on each test worker
+
     q = sp.symbols("q1:4")
     dq = sp.symbols("dq1:4")
     m, inertia, L, lc = P.m, P.I, P.L, P.lc

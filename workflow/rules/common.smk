@@ -144,7 +144,12 @@ def code(command, *extra_modules):
         with open(tmp, "w", encoding="utf-8") as fh:
             json.dump(_CODE, fh)
         os.replace(tmp, _CODE_FILE)  # atomic: a concurrent parse reads the old or the new
-    return [_path(os.path.join(PACKAGE_ROOT, p)) for p in _CODE[key]]
+    if key not in _CODE_PATHS:  # (the same lists are asked for many times per parse)
+        _CODE_PATHS[key] = [_path(os.path.join(PACKAGE_ROOT, p)) for p in _CODE[key]]
+    return list(_CODE_PATHS[key])
+
+
+_CODE_PATHS = {}
 
 
 def simulation_gains(wildcards):
