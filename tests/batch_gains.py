@@ -5,7 +5,8 @@ default reading's settings, ``quasi_lpv.reading``, A-QLPV-18) on a
 coarse grid (L = 2, one X-N step, no certificate refinement, velocity mode ``zero``) - a
 real LMI design, not the certified one, which is enough to check that the batched law
 equals the single one (the law does not depend on how X_i were found). Markov:
-the configured design with a loose bisection tolerance. The files are written once per
+the configured design with a loose bisection tolerance. The designs are kept in the designs
+cache (tests/designs.py, keyed by their inputs and sources); the files are written once per
 test session (and xdist worker) under pytest's temporary directory.
 """
 
@@ -19,12 +20,12 @@ from replicate.arm.model import nominal_parameters
 from replicate.config import load_config, merge
 from replicate.controllers import game_theory as gt
 from replicate.controllers import markov as mk
-from replicate.controllers import quasi_lpv as qlpv
 from replicate.core import io
 from replicate.core.vocabulary import PHASES, RUNS, gains_path, run_gains
 from replicate.studies.quasi_lpv_readings import readings as qr
 from replicate.theory.transition import read_transition
 from tests.conftest import ROOT
+from tests.designs import cached_call, quasi_lpv_synthesis
 
 __all__ = ["batch_gains", "gains_of", "short_config"]
 
@@ -48,11 +49,12 @@ def batch_gains(tmp_path_factory) -> dict[str, str]:
                            "seed": cfg["seed"], "L": 2, "xn_iterations": 1})
         p["certificate"] = {"refine": 1, "random_points": 0}
         p["velocity"] = {**p["velocity"], "mode": "zero"}  # the fewest LMIs (A-QLPV-3)
-        out[gains_path("quasi_lpv", ph)] = _write(qlpv.synthesize(ph, p, arm),
+        out[gains_path("quasi_lpv", ph)] = _write(quasi_lpv_synthesis(ph, p, arm),
                                                   d / f"qlpv_{ph}.parquet")
     mcfg = {**cfg["markov"], "gamma_bisection_tol": 0.1, "riccati_tol": 1e-8}
     P = read_transition(ROOT / cfg["markov"]["transition"], mk.N_MODES)
-    out[gains_path("markovian")] = _write(mk.synthesize(mcfg, P, arm), d / "markov.parquet")
+    res = cached_call(mk.synthesize, mcfg, P, arm, modules=("replicate.controllers.markov",))
+    out[gains_path("markovian")] = _write(res, d / "markov.parquet")
     return out
 
 

@@ -132,6 +132,17 @@ def quasi_lpv_design(phase: str, params: dict, arm_params=None, *, with_infimum=
     return dataclasses.replace(d, model=quasi_lpv.build_model(d.spec, arm_params)[0])
 
 
+def quasi_lpv_synthesis(phase: str, params: dict, arm_params=None, *,
+                        variant: str | None = None):
+    """``replicate.controllers.quasi_lpv.synthesize(phase, params, arm_params, ...)`` on the
+    design of :func:`quasi_lpv_design` (with its infimum, as ``synthesize`` designs): the
+    design is made once per set of inputs, the result wrapped around it each time."""
+    from replicate.controllers import quasi_lpv
+
+    d = quasi_lpv_design(phase, params, arm_params, with_infimum=True, variant=variant)
+    return quasi_lpv.synthesis_result(phase, d)
+
+
 def cached_call(fn, *args, modules: tuple[str, ...], **kwargs):
     """``fn(*args, **kwargs)``, computed once per set of inputs like the designs above: the
     key is the pickled arguments, the source closure of ``modules`` (where ``fn`` and what

@@ -23,6 +23,7 @@ from replicate.core.io import load_gains, read_gains, write_gains
 from replicate.simulation.simulate import ReferenceSample
 from replicate.theory import lmi, xn_iteration
 from tests.conftest import ROOT
+from tests.designs import quasi_lpv_synthesis
 
 CONFIG = load_config(ROOT)  # validated, with the schema's defaults (as the workflow passes it)
 SEED = 20040601
@@ -184,21 +185,9 @@ def test_rate_vertices_and_grid():
 # ------------------------------------------------------------------ paper designs
 @pytest.fixture(scope="module")
 def coarse_results():
-    """The SynthesisResult of the paper's designs on a coarse grid (L = 3): ``synthesize``
-    on the design made once per set of inputs and sources (tests/designs.py)."""
-    from unittest import mock
-
-    from tests.designs import quasi_lpv_design
-
-    design = qlpv.design
-
-    def kept(phase, params, arm_params, *, with_infimum=True, variant=qlpv.VARIANTS[0]):
-        with mock.patch.object(qlpv, "design", design):  # the cache designs with the original
-            return quasi_lpv_design(phase, params, arm_params, with_infimum=with_infimum,
-                                    variant=variant)
-
-    with mock.patch.object(qlpv, "design", kept):
-        return {ph: qlpv.synthesize(ph, phase_params(ph, L=3), ARM) for ph in ("AAA", "APA_l")}
+    """The SynthesisResult of the paper's designs on a coarse grid (L = 3), each design made
+    once per set of inputs and sources (tests/designs.py)."""
+    return {ph: quasi_lpv_synthesis(ph, phase_params(ph, L=3), ARM) for ph in ("AAA", "APA_l")}
 
 
 @pytest.fixture(scope="module")
@@ -284,7 +273,7 @@ def _ref(rng):
 def test_torque_law_gives_the_error_dynamics(coarse_results, phase, tmp_path):
     """Applying tau to the nominal arm yields q~_c'' = u - Mbar^-1 Cbar q~_c' (eq. (4)/(7))."""
     if phase == "APA_u":
-        res = qlpv.synthesize(phase, phase_params(phase, L=2, xn_iterations=0), ARM)
+        res = quasi_lpv_synthesis(phase, phase_params(phase, L=2, xn_iterations=0), ARM)
     else:
         res = coarse_results[phase]
     path = _write(res, tmp_path / f"{phase}.parquet")
@@ -433,7 +422,7 @@ def test_bad_parameters_raise_value_error(over, match):
 @pytest.fixture(scope="module")
 def coarse_zero_velocity():
     """The paper's zero-velocity AAA design (125-LMI reading) on the coarse grid."""
-    return qlpv.synthesize("AAA", phase_params("AAA", L=3), ARM, variant="zero_velocity")
+    return quasi_lpv_synthesis("AAA", phase_params("AAA", L=3), ARM, variant="zero_velocity")
 
 
 def test_zero_velocity_design_is_detected_by_the_velocity_box_certificate(

@@ -19,6 +19,7 @@ from replicate.core.io import load_gains, read_gains, write_gains
 from replicate.simulation.simulate import FixedReference, Phase, Simulation
 from replicate.theory import lmi
 from tests.conftest import ROOT
+from tests.designs import quasi_lpv_synthesis
 
 CONFIG = load_config(ROOT)
 ARM = arm.nominal_parameters()
@@ -30,7 +31,7 @@ def design_file(tmp_path_factory):
     """A coarse certified AAA design (L = 3, one X-N pass) written as the workflow does."""
     p = copy.deepcopy({**CONFIG["quasi_lpv"]["AAA"], "solver": CONFIG["quasi_lpv"]["solver"],
                        "seed": CONFIG["seed"], "L": 3, "xn_iterations": 1})
-    res = qlpv.synthesize("AAA", p, ARM)
+    res = quasi_lpv_synthesis("AAA", p, ARM)  # designed once per inputs (tests/designs.py)
     path = tmp_path_factory.mktemp("envelope") / "AAA.parquet"
     write_gains(path, res.gains, metadata=res.file_metadata())
     return path

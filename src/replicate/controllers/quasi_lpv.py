@@ -65,6 +65,7 @@ __all__ = [
     "design",
     "certified_envelope",
     "synthesize",
+    "synthesis_result",
     "gains_entries",
     "QuasiLPVController",
     "controller_from_gains",
@@ -302,7 +303,13 @@ def synthesize(phase: str, params: dict, arm_params: arm.ArmParameters, *,
 
     ``result.design`` holds the :class:`QuasiLPVDesign` (model, X-N history, checks).
     """
-    d = design(phase, params, arm_params, variant=variant)
+    return synthesis_result(phase, design(phase, params, arm_params, variant=variant))
+
+
+def synthesis_result(phase: str, d: QuasiLPVDesign) -> SynthesisResult:
+    """The common :class:`SynthesisResult` of the design ``d`` of ``phase`` (made by
+    :func:`design` with its infimum): the gains, gamma, and one :class:`SolverInfo` that
+    sums the X-N solves and the infimum solve."""
     infos = [i.as_dict() for i in d.result.solver_infos]
     if d.metadata["infimum_solver_info"]:  # the infimum solve is part of the synthesis
         infos.append(d.metadata["infimum_solver_info"])
