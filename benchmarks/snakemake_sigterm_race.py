@@ -20,7 +20,8 @@ job is still running (Snakemake then exits after the job, as documented).
 The project's workflow jobs write one or two outputs, but a job's exit and its registration
 still take up to about a second on a loaded machine: ``tests/test_workflow.py`` hung in about
 one SIGTERM run in five while it signalled 0.2-0.5 s after an output appeared, and now
-signals a second after the last output, when only one long design is left running.
+signals once the running jobs and the outputs have not changed for a second, when only one
+long design is left running.
 """
 
 from __future__ import annotations

@@ -553,34 +553,36 @@ def _incomplete_markers(repo: Path) -> list[Path]:
 # Each signal interrupts a run of a few targets while a job is inside a solve, and a plain
 # rerun completes it; the resumed run is a second, independent run of its jobs, so comparing
 # it with the clean run also checks that two runs give identical results. SIGINT (a user's
-# Ctrl-C) interrupts one job of each kind -- a design of each controller, a simulation, a
-# figure and a table -- while the quasi-LPV APA_u design, the longest of these jobs, is
-# inside its interior-point solve (the other jobs, which do not need its gains, finish on
-# the second core meanwhile); SIGTERM (a batch system's or CI's cancellation) interrupts the
-# same design once the three game-theory syntheses beside it have ended, when Snakemake has
-# nothing left to schedule (SNAKEMAKE_SIGTERM_RACE). (Interrupting the complete workflow, as
-# before, cost a second complete run; the AAA design, three times as long as APA_u's, or
-# targets downstream of a design, made the rerun wait for it: the suite's budget, issue 24.)
+# Ctrl-C) interrupts a run with one job of each kind -- a design of each controller, a
+# simulation, a figure and a table -- while the quasi-LPV APA_u design, the longest of these
+# jobs, is inside its interior-point solve (the other jobs, which do not need its gains, run
+# on the second core meanwhile; the rerun makes those the signal found waiting or running);
+# SIGTERM (a batch system's or CI's cancellation) interrupts the same design once the
+# game-theory synthesis beside it has ended, when Snakemake has nothing left to schedule
+# (SNAKEMAKE_SIGTERM_RACE). Each signal is sent once a job has ended and the set of running
+# jobs has not changed for a second. (Interrupting the complete workflow, as before, cost a
+# second complete run; the AAA design, three times as long as APA_u's, or targets
+# downstream of a design, made the rerun wait for it; signalling later in the design, after
+# more jobs beside it, cost its solve time twice: the suite's budget, issue 24.)
 SNAKEMAKE_SIGTERM_RACE = (
     "Snakemake 9.27's SIGTERM handler (scheduling/job_scheduler.py, exit_gracefully) takes "
     "the scheduler's non-reentrant lock, which the main thread holds while it registers "
     "finished jobs and selects the next ones: a SIGTERM then hangs Snakemake for good "
     "(benchmarks/snakemake_sigterm_race.py reproduces it; docs/assumptions.md, A-REL-3). "
-    "The test signals a second after the last output appeared, when only a long job runs.")
+    "The test signals once the running jobs and the outputs have not changed for a second, "
+    "when only a long job runs.")
 """Why the interruption test waits before it signals: with a signal 0.2-0.5 s after a job's
 output appeared, Snakemake hung in about one SIGTERM run in five (the job's exit and its
 registration under the lock take that long on a loaded machine)."""
 
 INTERRUPTED = {signal.SIGINT: ((
-    "results/gains/game_theory/AAA.parquet", "results/gains/quasi_lpv/APA_u.parquet",
-    "results/trajectories/fully_actuated/game_theory.parquet",
-    "results/tables/table1.csv"), 2), signal.SIGTERM: ((
-    *(f"results/gains/game_theory/{p}.parquet" for p in ("AAA", "APA_u", "APA_l")),
-    "results/gains/quasi_lpv/APA_u.parquet"), 3)}
+    "results/gains/game_theory/AAA.parquet", "results/gains/markov/uarm2.parquet",
+    "results/gains/quasi_lpv/APA_u.parquet",
+    "results/trajectories/fully_actuated/game_theory.parquet", "figures/fig04.pdf",
+    "results/tables/table1.csv"), 1), signal.SIGTERM: ((
+    "results/gains/game_theory/AAA.parquet", "results/gains/quasi_lpv/APA_u.parquet"), 1)}
 """Each signal's targets, and how many of their outputs (parquet files) exist when it is
-sent: the quasi-LPV APA_u design (7.5 s) is still running, the short jobs beside it have
-ended (for SIGINT a design, a run from it and a table; the Markov chain and Fig. 18 were
-here too, and cost 9 s of CPU in the suite for the same check)."""
+sent (with the quasi-LPV APA_u design still running)."""
 
 
 @pytest.mark.slow
@@ -598,15 +600,17 @@ def test_interrupted_run_resumes_with_plain_rerun(clean_run, tmp_path, sig):
                             preexec_fn=_default_sigint)
     try:
         deadline = time.monotonic() + RUN_TIMEOUT
-        seen, quiet_since = 0, time.monotonic()
+        seen, quiet_since = None, time.monotonic()
         while time.monotonic() < deadline and proc.poll() is None:
             done = [p for p in (repo / "results").rglob("*.parquet")] if (
                 repo / "results").is_dir() else []
-            if len(done) != seen:
-                seen, quiet_since = len(done), time.monotonic()
-            # a second after the last output appeared (SNAKEMAKE_SIGTERM_RACE): not while
-            # Snakemake registers that job and selects the next
-            if (len(done) >= min_done and _incomplete_markers(repo)
+            state = (len(done), sorted(p.name for p in _incomplete_markers(repo)))
+            if state != seen:
+                seen, quiet_since = state, time.monotonic()
+            # a second after the last output appeared and the last job ended, with the
+            # running jobs unchanged since (SNAKEMAKE_SIGTERM_RACE): not while Snakemake
+            # registers a job and selects the next
+            if (len(done) >= min_done and state[1]
                     and time.monotonic() - quiet_since >= 1.0):
                 break
             time.sleep(0.05)
