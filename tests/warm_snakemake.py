@@ -43,6 +43,9 @@ PREIMPORT = ("snakemake.cli", "snakemake.api", "snakemake.workflow", "snakemake.
              "snakemake.persistence", "snakemake.scheduling.milp", "pandas")
 """What the warm process imports: most of a Snakemake start (not the workflow)."""
 
+REGISTRIES = ("executor", "storage", "logger", "scheduler", "report")
+"""Snakemake's plugin registries, which the warm process fills (installed plugins)."""
+
 
 def enabled() -> bool:
     """Whether runs fork from the warm process (``REPLICATE_TEST_WARM_SNAKEMAKE``, default
@@ -101,7 +104,6 @@ def _child(req: dict, proto: tuple[int, int]) -> None:
 
             traceback.print_exc()
             code = 1
-        import atexit
         import logging
 
         atexit._run_exitfuncs()  # what a normal interpreter exit does
@@ -125,9 +127,11 @@ def serve() -> None:
     os.close(null)
     for name in PREIMPORT:
         importlib.import_module(name)
-    from snakemake_interface_report_plugins.registry import ReportPluginRegistry
-
-    ReportPluginRegistry()  # the registries collect their plugins once
+    for kind in REGISTRIES:  # each registry (a singleton) collects its plugins once
+        getattr(importlib.import_module(f"snakemake_interface_{kind}_plugins.registry"),
+                f"{kind.capitalize()}PluginRegistry")()
+    sys.stdout.flush()  # (nothing an import printed is left to reach a run's output)
+    sys.stderr.flush()
 
     def reply(msg: dict) -> None:
         os.write(proto_out, (json.dumps(msg) + "\n").encode())
