@@ -44,7 +44,8 @@ rule fails:
 
 @pytest.fixture()
 def tiny(tmp_path):
-    """A one-rule workflow whose Snakefile imports a package ``replicate`` of its own."""
+    """A tiny workflow (a rule that writes, one that sleeps, one that fails) whose Snakefile
+    imports a package ``replicate`` of its own."""
     (tmp_path / "Snakefile").write_text(SNAKEFILE)
     (tmp_path / "src" / "replicate").mkdir(parents=True)
     (tmp_path / "src" / "replicate" / "__init__.py").write_text(f"WHERE = {str(tmp_path)!r}\n")
